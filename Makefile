@@ -1,0 +1,38 @@
+# The single source of commands. Every target creates .venv and installs the project if needed.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test test-slow lint bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+## make demo: train the shape policy if none is cached, run the experiments, write the report
+demo: $(STAMP)
+	$(VENV)/bin/dmptamp demo
+
+## make lint: ruff (lint + format check) and mypy on the package
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests benchmarks examples
+	$(VENV)/bin/ruff format --check src tests benchmarks examples
+	$(VENV)/bin/mypy
+
+## make test: lint, then the default test suite (slow tests excluded)
+test: lint
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -q
+
+## make test-slow: the slow tests only (20-task experiments, comparisons)
+test-slow: $(STAMP)
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -q -m slow
+
+## make bench: every benchmark under benchmarks/, printing figures and ratios
+bench: $(STAMP)
+	@for f in benchmarks/bench_*.py; do echo "== $$f"; MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) $$f || exit 1; done
+
+clean:
+	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
