@@ -81,7 +81,7 @@ def read_json(path: str | os.PathLike[str]) -> Any:
 def npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     """Return the bytes of an uncompressed NPZ archive holding ``arrays``."""
     buf = io.BytesIO()
-    np.savez(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+    np.savez(buf, **{k: np.asarray(v) for k, v in arrays.items()})  # type: ignore[arg-type]
     return buf.getvalue()
 
 
