@@ -5,8 +5,16 @@ import sys
 
 import pytest
 
-ALGORITHM_PACKAGES = ["dmptamp.dmp", "dmptamp.improve", "dmptamp.shapes", "dmptamp.policy",
-                      "dmptamp.symbolic", "dmptamp.config", "dmptamp.io", "dmptamp.errors"]
+ALGORITHM_PACKAGES = [
+    "dmptamp.dmp",
+    "dmptamp.improve",
+    "dmptamp.shapes",
+    "dmptamp.policy",
+    "dmptamp.symbolic",
+    "dmptamp.config",
+    "dmptamp.io",
+    "dmptamp.errors",
+]
 HEAVY = ["mujoco", "matplotlib", "sklearn"]
 
 
