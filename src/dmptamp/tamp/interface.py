@@ -16,6 +16,7 @@ from dmptamp.symbolic.task import PickPlace, Task
 
 if TYPE_CHECKING:
     import numpy as np
+
     from dmptamp.sim import World
 
 
