@@ -3,6 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+LINTED := $(wildcard src tests benchmarks examples)
 
 .PHONY: demo test test-slow lint bench clean
 
@@ -18,8 +19,8 @@ demo: $(STAMP)
 
 ## make lint: ruff (lint + format check) and mypy on the package
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks examples
-	$(VENV)/bin/ruff format --check src tests benchmarks examples
+	$(VENV)/bin/ruff check $(LINTED)
+	$(VENV)/bin/ruff format --check $(LINTED)
 	$(VENV)/bin/mypy
 
 ## make test: lint, then the default test suite (slow tests excluded)
