@@ -1,0 +1,103 @@
+"""The executive's configuration: encoder constants, retries, execution speeds.
+
+Defaults are the thesis's (SPEC §2, §8) unless said otherwise. Build from TOML or ``--set`` with
+:func:`dmptamp.config.load_config`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dmptamp.errors import ConfigError
+
+CORRIDOR_HALF_WIDTH = 0.035  # SPEC §2: corridor width h_cube + 0.03 = 0.07 m
+N_SEGMENTS = 21  # SPEC §5: the start→goal segment is split into 21 equal segments
+C_CLEAR = 0.1  # SPEC §2: clearance ratio c_clear
+MAX_ATTEMPTS = 5  # SPEC §2: an action is retried at most 5 times, then the task aborts
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """Obstacle encoding of SPEC §8.2–8.3.
+
+    Attributes:
+        corridor_half_width: Half-width of the corridor along start→goal [m].
+        n_segments: Segments the corridor is split into.
+        c_clear: Clearance ratio added to every r_c.
+        free_rl: How r_L is chosen for a place without obstacles: ``"random"`` draws uniformly
+            from the policy's trained values (SPEC: "it does not matter"); ``"steep"`` uses 1.0.
+        min_horizontal: Below this horizontal start→goal distance [m] a movement is a straight
+            min-jerk line instead of a policy shape (the DMP's roto-dilatation needs a direction).
+    """
+
+    corridor_half_width: float = CORRIDOR_HALF_WIDTH
+    n_segments: int = N_SEGMENTS
+    c_clear: float = C_CLEAR
+    free_rl: str = "random"
+    min_horizontal: float = 0.01
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` on values out of range."""
+        if self.corridor_half_width <= 0:
+            raise ConfigError(
+                f"encoder.corridor_half_width must be > 0, got {self.corridor_half_width}"
+            )
+        if self.n_segments < 3:
+            raise ConfigError(f"encoder.n_segments must be >= 3, got {self.n_segments}")
+        if self.c_clear < 0:
+            raise ConfigError(f"encoder.c_clear must be >= 0, got {self.c_clear}")
+        if self.free_rl not in ("random", "steep"):
+            raise ConfigError(f"encoder.free_rl must be 'random' or 'steep', got {self.free_rl!r}")
+        if self.min_horizontal <= 0:
+            raise ConfigError(f"encoder.min_horizontal must be > 0, got {self.min_horizontal}")
+
+
+@dataclass(frozen=True)
+class ExecutiveConfig:
+    """The executive's loop (SPEC §8.4–8.5).
+
+    Attributes:
+        max_attempts: Attempts per action before the task aborts (thesis: 5).
+        max_replans: Re-plans from the observed state per task.
+        move_duration: Simulated duration of one movement [s]; the DMP's path does not depend on it.
+        rc_step: Increase of r_c for each fallback shape when validation finds a collision.
+        n_rc_steps: How many larger r_c values are tried (each with steeper r_L values).
+        planner_timeout: Task-planner timeout [s].
+        engine: Task-planner engine name (``"auto"`` lets the planner choose by problem size).
+        check_collisions: Check every joint trajectory for collisions before execution.
+    """
+
+    max_attempts: int = MAX_ATTEMPTS
+    max_replans: int = 3
+    move_duration: float = 2.0
+    rc_step: float = 0.1
+    n_rc_steps: int = 4
+    planner_timeout: float = 10.0
+    engine: str = "auto"
+    check_collisions: bool = True
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` on values out of range."""
+        if self.max_attempts < 1:
+            raise ConfigError(f"executive.max_attempts must be >= 1, got {self.max_attempts}")
+        if self.max_replans < 0:
+            raise ConfigError(f"executive.max_replans must be >= 0, got {self.max_replans}")
+        if self.move_duration <= 0:
+            raise ConfigError(f"executive.move_duration must be > 0, got {self.move_duration}")
+        if self.rc_step <= 0 or self.n_rc_steps < 0:
+            raise ConfigError("executive.rc_step must be > 0 and n_rc_steps >= 0")
+        if self.planner_timeout <= 0:
+            raise ConfigError(f"executive.planner_timeout must be > 0, got {self.planner_timeout}")
+
+
+@dataclass(frozen=True)
+class TampConfig:
+    """Everything the executive reads: ``[encoder]`` and ``[executive]`` sections."""
+
+    encoder: EncoderConfig = EncoderConfig()
+    executive: ExecutiveConfig = ExecutiveConfig()
+
+    def validate(self) -> None:
+        """Validate both sections."""
+        self.encoder.validate()
+        self.executive.validate()

@@ -1,0 +1,230 @@
+"""Obstacle encoding: a movement's scene → the shape policy's inputs (r_c, r_L). Pure numpy.
+
+Follows SPEC §8.2–8.3 (Urbaniak 2021, Sect. 3.3; MATLAB ``getObstacleParams``):
+
+* A corridor of half-width ``w`` (0.035 m) runs along the horizontal segment start→goal of length
+  l_D, split into 21 equal segments (b = 1..21, segment b spans along-path coordinates
+  [(b−1)·l_D/21, b·l_D/21)).
+* Every cube except the carried one whose top-view footprint (a square of side L̂ rotated by its
+  yaw, given by its 4 corners) has a vertex inside the corridor is an obstacle. For segments
+  b = 2..20 holding such a vertex, boundaries b − 1 and b are marked (segments 1 and 21 touch the
+  start and the goal, where the moving cube itself is).
+* With marks: r_L = max over marked b of round(|b − 10.5|)/10, rounding half away from zero, so a
+  mark next to the middle gives 0.1 and one next to an end gives 1.0; r_c = Ĥ/l_D + c_clear with Ĥ
+  the tallest obstacle's height.
+* Without marks: r_c = c_clear and r_L drawn uniformly from the trained values (``free_rl =
+  "random"``) or 1.0 (``"steep"``).
+* Pick: r_L = 1, r_c = h_grasp/l_D + c_clear with h_grasp = Ĥ/2 (the neighbouring cube tops above
+  the grasp point).
+
+Notation:
+
+==========  ============================================================
+symbol      meaning
+==========  ============================================================
+y0, g       movement start and goal, world XY [m]
+l_D         horizontal start→goal distance [m]
+w           corridor half-width [m]
+b           segment / boundary index along the path (1-based)
+Ĥ           obstacle height [m]
+==========  ============================================================
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmptamp.errors import InputError, TampError
+from dmptamp.tamp.config import EncoderConfig
+
+
+class EncodeError(TampError, InputError):
+    """A movement cannot be encoded (start equals goal, malformed footprints)."""
+
+
+class MovementKind(enum.Enum):
+    """Which of SPEC §9's classes a movement belongs to."""
+
+    PICK = "pick"
+    PLACE_OBSTACLE = "place_obstacle"
+    PLACE_FREE = "place_free"
+
+
+@dataclass(frozen=True)
+class MovementInputs:
+    """The shape policy's inputs for one movement and how they came about.
+
+    Attributes:
+        kind: Pick, place over obstacles or place without obstacles.
+        rc: Height-to-length ratio r_c requested of the policy.
+        rl: Steepness r_L requested of the policy.
+        l_d: Horizontal start→goal distance [m].
+        obstacles: Names of the cubes found in the corridor.
+        marked: Marked boundaries b (sorted), empty without obstacles.
+        obstacle_height: Ĥ used for r_c [m] (h_grasp for a pick, 0 for a free place).
+    """
+
+    kind: MovementKind
+    rc: float
+    rl: float
+    l_d: float
+    obstacles: tuple[str, ...] = ()
+    marked: tuple[int, ...] = ()
+    obstacle_height: float = 0.0
+
+
+def round_half_away(x: float) -> int:
+    """Round to the nearest integer, halves away from zero (MATLAB's ``round``)."""
+    return int(math.copysign(math.floor(abs(x) + 0.5), x))
+
+
+def _frame(start_xy: np.ndarray, goal_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    delta = np.asarray(goal_xy, dtype=float)[:2] - np.asarray(start_xy, dtype=float)[:2]
+    l_d = float(np.hypot(delta[0], delta[1]))
+    if not np.isfinite(l_d) or l_d <= 0.0:
+        raise EncodeError(f"start and goal coincide in XY (l_D = {l_d}); nothing to encode")
+    u = delta / l_d
+    n = np.array([-u[1], u[0]])
+    return u, n, l_d
+
+
+def vertex_segments(
+    start_xy: np.ndarray,
+    goal_xy: np.ndarray,
+    vertices: np.ndarray,
+    *,
+    half_width: float = 0.035,
+    n_segments: int = 21,
+) -> np.ndarray:
+    """Segment index of every vertex inside the corridor, 0 for vertices outside.
+
+    Args:
+        start_xy: Movement start, shape (2,) or (3,) [m] (only XY is used).
+        goal_xy: Movement goal, shape (2,) or (3,) [m].
+        vertices: Points to test, shape (..., 2) [m].
+        half_width: Corridor half-width [m].
+        n_segments: Number of equal segments along the path.
+
+    Returns:
+        Integer array of shape ``vertices.shape[:-1]``: b in 1..n_segments inside, 0 outside.
+    """
+    u, n, l_d = _frame(np.asarray(start_xy, float)[:2], np.asarray(goal_xy, float)[:2])
+    rel = np.asarray(vertices, dtype=float) - np.asarray(start_xy, dtype=float)[:2]
+    along = rel @ u
+    lateral = rel @ n
+    inside = (along >= 0.0) & (along <= l_d) & (np.abs(lateral) <= half_width)
+    seg = np.floor(along / l_d * n_segments).astype(int) + 1
+    seg = np.clip(seg, 1, n_segments)  # the goal itself (along = l_D) belongs to the last segment
+    return np.where(inside, seg, 0)
+
+
+def marked_boundaries(segments: np.ndarray, n_segments: int = 21) -> tuple[int, ...]:
+    """Boundaries b − 1 and b for every occupied segment b in 2..n_segments − 1 (sorted)."""
+    occupied = {int(b) for b in np.unique(segments) if 2 <= b <= n_segments - 1}
+    return tuple(sorted({m for b in occupied for m in (b - 1, b)}))
+
+
+def steepness(marked: Sequence[int], n_segments: int = 21) -> float:
+    """r_L = max over marked b of round(|b − centre|)/10 with centre = (n_segments − 1)/2 + 0.5.
+
+    For 21 segments the centre is 10.5 and the result lies in {0.1, …, 1.0}.
+    """
+    if not marked:
+        raise EncodeError("steepness needs at least one marked boundary")
+    centre = n_segments / 2.0
+    n_classes = (n_segments - 1) // 2
+    return max(round_half_away(abs(b - centre)) for b in marked) / n_classes
+
+
+def encode_place(
+    start: np.ndarray,
+    goal: np.ndarray,
+    footprints: Mapping[str, np.ndarray],
+    heights: Mapping[str, float],
+    rng: np.random.Generator,
+    *,
+    trained_rl: Sequence[float] = tuple(round(0.1 * k, 1) for k in range(1, 11)),
+    config: EncoderConfig | None = None,
+) -> MovementInputs:
+    """Encode a place movement (SPEC §8.2–8.3).
+
+    Args:
+        start: Movement start (the tip holding the cube), shape (2,) or (3,) [m].
+        goal: Target cell centre, shape (2,) or (3,) [m].
+        footprints: Cube name -> footprint corners, shape (4, 2) [m], every cube except the
+            carried one.
+        heights: Cube name -> cube height [m] (for Ĥ).
+        rng: Draws r_L when the corridor is free and ``free_rl == "random"``.
+        trained_rl: The policy's trained r_L values (a free place draws from them).
+        config: Encoder constants (defaults: the thesis's).
+
+    Returns:
+        The movement's inputs; ``kind`` is PLACE_OBSTACLE when boundaries were marked.
+    """
+    cfg = config or EncoderConfig()
+    _, _, l_d = _frame(np.asarray(start, float)[:2], np.asarray(goal, float)[:2])
+    names = list(footprints)
+    if names:
+        corners = np.stack([np.asarray(footprints[k], dtype=float) for k in names])
+        if corners.ndim != 3 or corners.shape[1:] != (4, 2):
+            raise EncodeError(f"footprints must each have shape (4, 2), got {corners.shape[1:]}")
+        segs = vertex_segments(
+            start,
+            goal,
+            corners,
+            half_width=cfg.corridor_half_width,
+            n_segments=cfg.n_segments,
+        )
+    else:
+        segs = np.zeros((0, 4), dtype=int)
+    per_cube = {name: marked_boundaries(segs[i], cfg.n_segments) for i, name in enumerate(names)}
+    obstacles = tuple(name for name, m in per_cube.items() if m)
+    marked = tuple(sorted({b for m in per_cube.values() for b in m}))
+    if marked:
+        h_hat = max(float(heights[name]) for name in obstacles)
+        return MovementInputs(
+            kind=MovementKind.PLACE_OBSTACLE,
+            rc=h_hat / l_d + cfg.c_clear,
+            rl=steepness(marked, cfg.n_segments),
+            l_d=l_d,
+            obstacles=obstacles,
+            marked=marked,
+            obstacle_height=h_hat,
+        )
+    if cfg.free_rl == "random":
+        rl = float(trained_rl[int(rng.integers(len(trained_rl)))])
+    else:
+        rl = float(max(trained_rl))
+    return MovementInputs(kind=MovementKind.PLACE_FREE, rc=cfg.c_clear, rl=rl, l_d=l_d)
+
+
+def encode_pick(
+    start: np.ndarray,
+    goal: np.ndarray,
+    cube_height: float,
+    *,
+    config: EncoderConfig | None = None,
+) -> MovementInputs:
+    """Encode a pick movement: r_L = 1, r_c = h_grasp/l_D + c_clear, h_grasp = Ĥ/2 (SPEC §8.3).
+
+    Args:
+        start: Tip position, shape (2,) or (3,) [m].
+        goal: The cube's centre, shape (2,) or (3,) [m].
+        cube_height: Ĥ of the cubes [m] (the grasp sits at half of it).
+        config: Encoder constants.
+    """
+    cfg = config or EncoderConfig()
+    _, _, l_d = _frame(np.asarray(start, float)[:2], np.asarray(goal, float)[:2])
+    h_grasp = cube_height / 2.0
+    return MovementInputs(
+        kind=MovementKind.PICK,
+        rc=h_grasp / l_d + cfg.c_clear,
+        rl=1.0,
+        l_d=l_d,
+        obstacle_height=h_grasp,
+    )
