@@ -43,6 +43,10 @@ from dmptamp.errors import InputError, TampError
 from dmptamp.tamp.config import EncoderConfig
 
 
+#: The ten steepness classes the thesis trains (SPEC §6).
+TRAINED_RL: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+
+
 class EncodeError(TampError, InputError):
     """A movement cannot be encoded (start equals goal, malformed footprints)."""
 
@@ -148,7 +152,7 @@ def encode_place(
     heights: Mapping[str, float],
     rng: np.random.Generator,
     *,
-    trained_rl: Sequence[float] = tuple(round(0.1 * k, 1) for k in range(1, 11)),
+    trained_rl: Sequence[float] = TRAINED_RL,
     config: EncoderConfig | None = None,
 ) -> MovementInputs:
     """Encode a place movement (SPEC §8.2–8.3).
