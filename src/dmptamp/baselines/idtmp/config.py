@@ -1,0 +1,66 @@
+"""Settings of the IDTMP-style baseline (defaults: TMKit's where it has one, else stated)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dmptamp.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class IdtmpConfig:
+    """Configuration of :class:`~dmptamp.baselines.idtmp.solver.IdtmpSolver`.
+
+    Attributes:
+        time_limit_s: Wall-clock limit of one task's online compute [s]; beyond it the task
+            counts as not finished (status TIMEOUT).
+        motion_timeout_s: Time limit of one RRT-Connect query [s] (TMKit's default: 3 s).
+        resolution: OMPL state-validity resolution, a fraction of the joint space's extent
+            (PACKAGES.md: 0.002 was safe, 0.01 crossed a thin wall).
+        simplify_s: Time limit of OMPL's path simplification per query [s].
+        max_step: Largest joint step between waypoints handed to validation/execution [rad].
+        approach_height: Height of the pre-grasp / pre-place tip above the grasp / place point
+            [m]; the last stretch is a straight vertical line through IK.
+        n_approach: Waypoints of that vertical stretch.
+        ik_restarts: IK attempts per target (first from the current joints, then from seeded
+            random configurations within the joint limits).
+        execution_s: Simulated duration of each executed joint path [s] (not online compute).
+        invariants: Add the state invariants "one thing per cell, one cell per cube" to each
+            step's encoding. They are implied by the initial state and the transition, and make Z3
+            2-3x faster here: the stronger baseline is the conservative comparison.
+        max_horizon: Largest SMT horizon (0: cells + cubes).
+    """
+
+    time_limit_s: float = 120.0
+    motion_timeout_s: float = 3.0  # TMKit's default per-query timeout (BASELINE.md)
+    resolution: float = 0.002  # PACKAGES.md
+    simplify_s: float = 0.5
+    max_step: float = 0.02
+    approach_height: float = 0.06
+    n_approach: int = 12
+    ik_restarts: int = 4
+    execution_s: float = 1.0
+    invariants: bool = True
+    max_horizon: int = 0
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` for out-of-range values."""
+        positive = {
+            "time_limit_s": self.time_limit_s,
+            "motion_timeout_s": self.motion_timeout_s,
+            "resolution": self.resolution,
+            "max_step": self.max_step,
+            "execution_s": self.execution_s,
+        }
+        for key, value in positive.items():
+            if value <= 0:
+                raise ConfigError(f"idtmp.{key} must be > 0, got {value}")
+        if self.simplify_s < 0 or self.approach_height < 0:
+            raise ConfigError("idtmp.simplify_s and idtmp.approach_height must be >= 0")
+        if self.n_approach < 2 or self.ik_restarts < 1 or self.max_horizon < 0:
+            raise ConfigError(
+                "idtmp.n_approach must be >= 2, idtmp.ik_restarts >= 1, idtmp.max_horizon >= 0"
+            )
+
+    def __post_init__(self) -> None:
+        self.validate()
