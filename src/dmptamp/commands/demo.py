@@ -1,0 +1,121 @@
+"""``dmptamp demo``: train if needed, run both experiments, write one report into ``out/demo/``.
+
+The report holds the standard and the generalisation experiment beside the thesis's numbers, the
+video of one task and, when the IDTMP-style baseline is installed, its quick comparison section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from dmptamp.errors import InputError
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``dmptamp demo``."""
+    parser.add_argument("--tasks", type=int, default=20, help="tasks per experiment (default: 20)")
+    parser.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
+    parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output dir")
+    parser.add_argument("--policy", type=Path, default=None, help="policy dir (default: cached)")
+    parser.add_argument("--no-video", action="store_true", help="skip the video")
+    parser.add_argument("--no-compare", action="store_true", help="skip the IDTMP comparison")
+    parser.add_argument(
+        "--move-duration", type=float, default=None, help="simulated seconds per movement"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _comparison(staging: Path, seed: int) -> tuple[str | None, str]:
+    """Run the baseline comparison (quick) if its modules exist; (html fragment, note)."""
+    if importlib.util.find_spec("dmptamp.bench.compare") is None or (
+        importlib.util.find_spec("dmptamp.report.compare") is None
+    ):
+        return None, "IDTMP comparison: not available in this build"
+    from dmptamp.bench.compare import run_comparison
+    from dmptamp.io import write_json
+    from dmptamp.report.compare import comparison_html, plot_comparison
+
+    print("comparison with the IDTMP-style baseline (quick) ...", file=sys.stderr)
+    result = run_comparison(quick=True, seed=seed)
+    data = result.to_dict()
+    write_json(staging / "compare.json", data)
+    plot_comparison(data, staging / "compare.png")
+    return comparison_html(data, "compare.png"), "IDTMP comparison: compare.json"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train (if needed), run both experiments and write ``report.html``."""
+    from dmptamp.bench.experiments import make_tasks, run_specs
+    from dmptamp.commands.run import load_policy, progress_bar
+    from dmptamp.config import load_config
+    from dmptamp.io import atomic_directory, write_json
+    from dmptamp.report.html import write_report
+    from dmptamp.tamp import DmpTampSolver
+    from dmptamp.tamp.config import TampConfig
+
+    if args.tasks < 1:
+        raise InputError(f"--tasks must be >= 1, got {args.tasks}")
+    overrides = []
+    if args.move_duration is not None:
+        if args.move_duration <= 0:
+            raise InputError(f"--move-duration must be > 0, got {args.move_duration}")
+        overrides.append(f"executive.move_duration={args.move_duration}")
+    config = load_config(TampConfig, None, overrides)
+    t0 = time.perf_counter()
+    print("shape policy: loading the cached one (training it first if none) ...", file=sys.stderr)
+    policy = load_policy(args.policy)
+    t_policy = time.perf_counter() - t0
+    solver = DmpTampSolver(policy, config=config)
+    results_list: list[dict[str, Any]] = []
+    notes = [f"policy ready in {t_policy:.1f} s (load or train)"]
+    extra: list[str] = []
+    with atomic_directory(args.out) as staging:
+        for i, experiment in enumerate(("standard", "generalize")):
+            specs = make_tasks(experiment, args.tasks, args.seed)
+            bar, advance = progress_bar(len(specs), experiment, not args.no_progress)
+            video = staging / "video.mp4" if (i == 0 and not args.no_video) else None
+            try:
+                result = run_specs(
+                    experiment,
+                    specs,
+                    solver,
+                    seed=args.seed,
+                    video_path=video,
+                    progress=advance,
+                    settings={"n_tasks": args.tasks},
+                )
+            finally:
+                bar.close()
+            data = result.to_dict()
+            write_json(staging / f"results_{experiment}.json", data)
+            results_list.append(data)
+            s = data["summary"]
+            print(
+                f"{experiment}: {s['tasks_succeeded']}/{s['tasks']} tasks, "
+                f"{s['first_attempt_success']}/{s['actions']} actions at the first attempt",
+                file=sys.stderr,
+            )
+        if not args.no_compare:
+            fragment, note = _comparison(staging, args.seed)
+            notes.append(note)
+            if fragment:
+                extra.append(fragment)
+        has_video = (staging / "video.mp4").exists()
+        write_report(
+            staging,
+            results_list,
+            title="dmptamp demo: standard and generalisation experiments",
+            video="video.mp4" if has_video else None,
+            extra_sections=extra,
+            notes=notes,
+        )
+    print(f"report: {(args.out / 'report.html').resolve()}")
+    return 0

@@ -1,0 +1,143 @@
+"""``dmptamp run``: SPEC §9's standard or generalisation experiment (or one task file) in MuJoCo.
+
+Writes ``DIR/results.json`` (summary + per-task, per-action records) and ``DIR/report.html`` with
+its figures (and with ``--video`` an MP4 of the first task) atomically into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from dmptamp.errors import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``dmptamp run``."""
+    parser.add_argument(
+        "--experiment",
+        default="standard",
+        choices=["standard", "generalize"],
+        help="SPEC §9 experiment (default: standard)",
+    )
+    parser.add_argument("--tasks", type=int, default=20, help="number of tasks (default: 20)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the task list (default: 0)")
+    parser.add_argument(
+        "--policy", type=Path, default=None, help="policy dir (default: the cached default policy)"
+    )
+    parser.add_argument("--task", type=Path, default=None, help="run one user task file (TOML)")
+    parser.add_argument("--out", type=Path, default=None, help="output dir (out/run-<experiment>)")
+    parser.add_argument("--video", action="store_true", help="record an MP4 of the first task")
+    parser.add_argument(
+        "--mode",
+        default="satisficing",
+        choices=["satisficing", "optimal"],
+        help="task-planning mode (default: satisficing)",
+    )
+    parser.add_argument(
+        "--move-duration",
+        type=float,
+        default=None,
+        help="simulated seconds per movement (default: the executive config's, 2.0)",
+    )
+    parser.add_argument("--config", type=Path, default=None, help="TOML file of TampConfig")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config value, e.g. executive.max_attempts=3",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def load_policy(path: Path | None) -> Any:
+    """The policy at ``path``, or the cached default one (trained first if there is none)."""
+    from dmptamp.policy import ShapePolicy, default_policy
+
+    if path is None:
+        return default_policy()
+    return ShapePolicy.load(path)
+
+
+def tamp_config(args: argparse.Namespace) -> Any:
+    """The executive config from ``--config``, ``--set`` and ``--move-duration``."""
+    from dmptamp.config import load_config
+    from dmptamp.tamp.config import TampConfig
+
+    overrides = list(args.overrides)
+    if args.move_duration is not None:
+        if args.move_duration <= 0:
+            raise InputError(f"--move-duration must be > 0, got {args.move_duration}")
+        overrides.append(f"executive.move_duration={args.move_duration}")
+    return load_config(TampConfig, args.config, overrides)
+
+
+def progress_bar(total: int, label: str, enabled: bool = True) -> Any:
+    """A tqdm bar on stderr and a callback advancing it with each task's status."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="task", file=sys.stderr, disable=not enabled)
+
+    def advance(_i: int, record: dict[str, Any]) -> None:
+        bar.set_postfix_str(f"{record['name']} {record['status']}")
+        bar.update(1)
+
+    return bar, advance
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment and write results.json and report.html."""
+    from dmptamp.bench.experiments import make_tasks, run_specs, task_file_spec
+    from dmptamp.io import atomic_directory, write_json
+    from dmptamp.report.html import write_report
+    from dmptamp.tamp import DmpTampSolver
+
+    if args.tasks < 1:
+        raise InputError(f"--tasks must be >= 1, got {args.tasks}")
+    config = tamp_config(args)
+    if args.task is not None:
+        specs = [task_file_spec(args.task, args.seed)]
+        experiment = f"task-{args.task.stem}"
+    else:
+        specs = make_tasks(args.experiment, args.tasks, args.seed)
+        experiment = args.experiment
+    out = args.out if args.out is not None else Path("out") / f"run-{experiment}"
+    policy = load_policy(args.policy)
+    solver = DmpTampSolver(policy, mode=args.mode, config=config)
+    bar, advance = progress_bar(len(specs), experiment, not args.no_progress)
+    with atomic_directory(out) as staging:
+        video = staging / "video.mp4" if args.video else None
+        try:
+            result = run_specs(
+                experiment,
+                specs,
+                solver,
+                seed=args.seed,
+                video_path=video,
+                progress=advance,
+                settings={"n_tasks": len(specs), "mode": args.mode, "policy": str(args.policy)},
+            )
+        finally:
+            bar.close()
+        results = result.to_dict()
+        write_json(staging / "results.json", results)
+        write_report(
+            staging,
+            [results],
+            title=f"dmptamp run: {experiment}",
+            video="video.mp4" if video is not None and video.exists() else None,
+        )
+    s = results["summary"]
+    print(
+        f"{experiment}: {s['tasks_succeeded']}/{s['tasks']} tasks, "
+        f"{s['first_attempt_success']}/{s['actions']} actions at the first attempt; "
+        f"online compute per task median {1e3 * (s['online_compute_s']['median'] or 0):.1f} ms, "
+        f"task planning median {1e3 * (s['task_planning_s']['median'] or 0):.1f} ms"
+    )
+    print(f"results: {out / 'results.json'}")
+    print(f"report:  {out / 'report.html'}")
+    return 0

@@ -1,0 +1,114 @@
+"""Figures of an experiment (matplotlib, Agg): the (r_c, r_L) inputs and the online timing.
+
+* :func:`plot_inputs` — every movement's policy input (r_c, r_L), one marker per distinct pair with
+  its count written beside it, coloured by movement kind: the style of the thesis's Figs. 3.8/3.9
+  (Urbaniak 2021), which plot the shape-parameter pairs the online policy asked for.
+* :func:`plot_timing` — online compute and task planning per task against plan length.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+KIND_STYLE = {
+    "pick": ("tab:blue", "o", "pick"),
+    "place_free": ("tab:green", "s", "place, no obstacle"),
+    "place_obstacle": ("tab:red", "^", "place over obstacles"),
+}
+
+
+def movement_inputs(results: Mapping[str, Any]) -> list[tuple[str, float, float]]:
+    """(kind, r_c, r_L) of every shaped movement of a results dict."""
+    out = []
+    for task in results["tasks"]:
+        for action in task["actions"]:
+            for key in ("pick", "place"):
+                move = action.get(key)
+                if move and move.get("inputs") is not None:
+                    rc, rl = move["inputs"]
+                    out.append((str(move["kind"]), float(rc), float(rl)))
+    return out
+
+
+def plot_inputs(results: Mapping[str, Any], path: str | Path, *, rc_decimals: int = 2) -> Path:
+    """Scatter of the (r_c, r_L) inputs with counts per point; writes a PNG.
+
+    Args:
+        results: A ``results.json`` dict.
+        path: PNG path.
+        rc_decimals: r_c is rounded to this many decimals to count identical inputs.
+    """
+    points = movement_inputs(results)
+    counts: Counter[tuple[str, float, float]] = Counter(
+        (k, round(rc, rc_decimals), round(rl, 1)) for k, rc, rl in points
+    )
+    fig, ax = plt.subplots(figsize=(7.0, 4.2), dpi=110)
+    for kind, (colour, marker, label) in KIND_STYLE.items():
+        pts = [(rc, rl, n) for (k, rc, rl), n in counts.items() if k == kind]
+        if not pts:
+            continue
+        xs, ys, ns = zip(*pts, strict=True)
+        total = sum(ns)
+        ax.scatter(
+            xs,
+            ys,
+            s=[30 + 8 * n for n in ns],
+            c=colour,
+            marker=marker,
+            alpha=0.6,
+            label=f"{label} ({total})",
+            edgecolors="k",
+            linewidths=0.5,
+        )
+        for x, y, n in pts:
+            ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
+    ax.set_xlabel("height ratio $r_c$")
+    ax.set_ylabel("steepness $r_L$")
+    ax.set_yticks([0.1 * k for k in range(1, 11)])
+    ax.grid(alpha=0.3)
+    name = results.get("experiment", "")
+    ax.set_title(f"{name}: policy inputs, {len(counts)} distinct (count beside each point)")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_timing(results_list: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
+    """Online compute and task planning per task [ms] against plan length; writes a PNG."""
+    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), dpi=110)
+    markers = ["o", "s", "^", "D"]
+    for i, results in enumerate(results_list):
+        tasks = results["tasks"]
+        lengths = [t["plan_length"] for t in tasks]
+        label = results.get("experiment", f"run {i}")
+        online = [1e3 * t["online_compute_s"] for t in tasks]
+        per_action = [o / max(n, 1) for o, n in zip(online, lengths, strict=True)]
+        planning = [1e3 * t["task_planning_s"] for t in tasks]
+        m = markers[i % len(markers)]
+        axes[0].scatter(lengths, online, marker=m, alpha=0.7, label=f"{label}: per task")
+        axes[0].scatter(lengths, per_action, marker=m, alpha=0.7, label=f"{label}: per action")
+        axes[1].scatter(lengths, planning, marker=m, alpha=0.7, label=label)
+    axes[0].set_title("online compute (simulated execution excluded)")
+    axes[1].set_title("task planning (whole planner call)")
+    for ax in axes:
+        ax.set_xlabel("plan length [pick-and-place actions]")
+        ax.set_ylabel("time [ms]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_ylim(bottom=0)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
