@@ -1,0 +1,90 @@
+"""``dmptamp compare``: dmptamp and the IDTMP-style baseline side by side.
+
+Writes ``DIR/compare.json`` (rows per system and plan length; see
+:mod:`dmptamp.bench.compare`) and ``DIR/compare.png`` (time against plan length, log scale).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from dmptamp.errors import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the command's options."""
+    parser.add_argument(
+        "--plan-lengths", default=None, help="plan lengths in moves, e.g. 3-11 or 3,5,8 "
+        "(default 3-11; --quick: 3,5,8)"
+    )  # fmt: skip
+    parser.add_argument("--seeds", type=int, default=None, help="tasks per plan length (5)")
+    parser.add_argument(
+        "--task-planning", choices=("satisficing", "optimal"), default="satisficing",
+        help="dmptamp's task-planning mode (an optimal-mode row is added for satisficing)",
+    )  # fmt: skip
+    parser.add_argument("--out", default="out/compare", help="output directory (out/compare)")
+    parser.add_argument("--quick", action="store_true", help="small run (< 3 minutes)")
+    parser.add_argument("--policy", default=None, help="policy directory (default: cached)")
+    parser.add_argument(
+        "--time-limit", type=float, default=120.0,
+        help="baseline's online-compute limit per task [s] (120)",
+    )  # fmt: skip
+    parser.add_argument("--seed", type=int, default=0, help="root seed (0)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparison and write its files; print the table."""
+    from dmptamp.bench.compare import parse_plan_lengths, run_comparison
+    from dmptamp.io import write_json
+    from dmptamp.report.compare import plot_comparison
+
+    lengths = parse_plan_lengths(args.plan_lengths) if args.plan_lengths else None
+    if args.seeds is not None and args.seeds < 1:
+        raise InputError(f"--seeds must be >= 1, got {args.seeds}")
+    policy: Any = None
+    if args.policy is not None:
+        from dmptamp.policy import ShapePolicy
+
+        policy = ShapePolicy.load(args.policy)
+
+    def progress(record: dict[str, Any]) -> None:
+        print(
+            f"  {record['system']:<16} len {record['plan_length']:>2} seed {record['seed']}: "
+            f"{record['status']:<13} online {record['total_s']:8.3f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = run_comparison(
+        lengths,
+        args.seeds,
+        task_planning=args.task_planning,
+        quick=args.quick,
+        seed=args.seed,
+        policy=policy,
+        policy_dir=args.policy,
+        time_limit_s=args.time_limit,
+        progress=progress,
+    )
+    data = result.to_dict()
+    out = Path(args.out)
+    write_json(out / "compare.json", data)
+    plot_comparison(data, out / "compare.png")
+    print(f"{'system':<16} {'len':>3} {'success':>8} {'total med [s]':>14} {'task':>9} "
+          f"{'motion':>9}")  # fmt: skip
+    for r in data["rows"]:
+        print(
+            f"{r['system']:<16} {r['plan_length']:>3} {100 * r['success_rate']:>7.0f}% "
+            f"{r['total_s']['median']:>14.4f} {r['task_s']['median']:>9.4f} "
+            f"{r['motion_s']['median']:>9.4f}"
+        )
+    for entry in data["ratios"]:
+        parts = [f"{k} {v:.0f}x" for k, v in entry.items() if k != "plan_length"]
+        print(f"plan length {entry['plan_length']}: " + ", ".join(parts))
+    if data["training"]:
+        print(f"dmptamp offline training: {data['training']['seconds']}")
+    print(f"wrote {out / 'compare.json'} and {out / 'compare.png'}")
+    return 0
