@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _comparison(staging: Path, seed: int) -> tuple[str | None, str]:
+def _comparison(staging: Path, seed: int, policy: Any) -> tuple[str | None, str]:
     """Run the baseline comparison (quick) if its modules exist; (html fragment, note)."""
     if importlib.util.find_spec("dmptamp.bench.compare") is None or (
         importlib.util.find_spec("dmptamp.report.compare") is None
@@ -44,7 +44,7 @@ def _comparison(staging: Path, seed: int) -> tuple[str | None, str]:
     from dmptamp.report.compare import comparison_html, plot_comparison
 
     print("comparison with the IDTMP-style baseline (quick) ...", file=sys.stderr)
-    result = run_comparison(quick=True, seed=seed)
+    result = run_comparison(quick=True, seed=seed, policy=policy)
     data = result.to_dict()
     write_json(staging / "compare.json", data)
     plot_comparison(data, staging / "compare.png")
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
         if not args.no_compare:
-            fragment, note = _comparison(staging, args.seed)
+            fragment, note = _comparison(staging, args.seed, policy)
             notes.append(note)
             if fragment:
                 extra.append(fragment)

@@ -42,7 +42,6 @@ import numpy as np
 from dmptamp.errors import InputError, TampError
 from dmptamp.tamp.config import EncoderConfig
 
-
 #: The ten steepness classes the thesis trains (SPEC §6).
 TRAINED_RL: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
