@@ -1,0 +1,349 @@
+"""Task planning: cube-world tasks and plain PDDL problems through general STRIPS planners.
+
+Engines (registry :data:`ENGINES`):
+
+* ``pyperplan`` — in-process: pyperplan's PDDL parser, grounder and heuristics, searched by
+  :func:`dmptamp.symbolic.search.best_first_search` (GBFS + hFF when satisficing, A* + LM-cut when
+  optimal). No process start, so small problems plan in milliseconds.
+* ``fast-downward`` — Fast Downward (Helmert, JAIR 2006) through unified-planning
+  (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
+  (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
+  large problems.
+* ``auto`` — ``pyperplan`` for small problems, ``fast-downward`` for large ones; the size limits
+  :data:`AUTO_MAX_GROUND_ACTIONS` come from ``benchmarks/bench_plan.py``.
+
+Every plan is validated before it is returned: cube-world plans on the model
+(:func:`dmptamp.symbolic.validate.validate_plan`), plans of PDDL files with unified-planning's
+``PlanValidator``. A plan that fails validation gives status ``INVALID_PLAN``, never a plan.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import re
+import time
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Literal
+
+from dmptamp.errors import InputError, Registry, SymbolicError
+from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_pddl
+from dmptamp.symbolic.search import SearchOutcome, best_first_search
+from dmptamp.symbolic.task import PickPlace, Task
+from dmptamp.symbolic.validate import PlanValidationError, validate_plan
+
+log = logging.getLogger(__name__)
+
+Mode = Literal["satisficing", "optimal"]
+MODES = ("satisficing", "optimal")
+
+#: ``auto`` uses ``pyperplan`` while the grounded action count (cells² x cubes for the cube world)
+#: stays at or below this, else ``fast-downward`` (benchmarks/bench_plan.py).
+AUTO_MAX_GROUND_ACTIONS = {"satisficing": 2000, "optimal": 800}
+
+
+#: search of the in-process engine in satisficing mode (benchmarks/bench_plan.py compares them).
+SATISFICING_SEARCH = "lazy-gbfs"
+
+
+class PddlError(SymbolicError, InputError):
+    """A PDDL domain or problem cannot be read, or lies outside what the engines support."""
+
+
+class PlanStatus(enum.Enum):
+    """Outcome of one planner call."""
+
+    SOLVED = "solved"
+    UNSOLVABLE = "unsolvable"  # the planner proved that no plan exists
+    TIMEOUT = "timeout"
+    INVALID_PLAN = "invalid_plan"  # the planner returned a plan that failed validation
+    ERROR = "error"  # the planner failed (crash, unsupported problem, out of memory)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What a planner call returns.
+
+    Attributes:
+        status: Outcome.
+        actions: The plan as cube-world actions (cube-world tasks only; empty otherwise).
+        steps: The plan as ground PDDL actions, e.g. ``("pickplace", "cell-0-0", "cell-1-2",
+            "cube3")``, names as the problem spells them.
+        planner_s: Wall-clock seconds of the whole call (model building, parsing, grounding,
+            search, validation).
+        search_s: The search alone as the engine reports it [s], or None.
+        engine: The engine that ran (``pyperplan`` or ``fast-downward``).
+        mode: ``satisficing`` or ``optimal``.
+        optimal: Whether the plan is guaranteed shortest (optimal mode of an optimal engine).
+        message: A human-readable note (why it failed, what was used).
+        stats: Engine counters (``expanded``, ``evaluated``, ``ground_actions`` where known).
+    """
+
+    status: PlanStatus
+    actions: tuple[PickPlace, ...] = ()
+    steps: tuple[tuple[str, ...], ...] = ()
+    planner_s: float = 0.0
+    search_s: float | None = None
+    engine: str = ""
+    mode: str = "satisficing"
+    optimal: bool = False
+    message: str = ""
+    stats: Mapping[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stats", MappingProxyType(dict(self.stats)))
+
+    @property
+    def solved(self) -> bool:
+        """True when a validated plan is available."""
+        return self.status is PlanStatus.SOLVED
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for JSON output."""
+        return {
+            "status": self.status.value,
+            "engine": self.engine,
+            "mode": self.mode,
+            "optimal": self.optimal,
+            "length": len(self.steps),
+            "planner_s": self.planner_s,
+            "search_s": self.search_s,
+            "message": self.message,
+            "stats": dict(self.stats),
+            "steps": [list(s) for s in self.steps],
+            "actions": [
+                {"cube": a.cube, "from": list(a.from_cell), "to": list(a.to_cell)}
+                for a in self.actions
+            ],
+        }
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """An engine's raw answer before validation."""
+
+    status: PlanStatus
+    steps: tuple[tuple[str, ...], ...]
+    search_s: float | None
+    message: str
+    stats: dict[str, int]
+
+
+def _split_step(text: str) -> tuple[str, ...]:
+    return tuple(text.strip().strip("()").split())
+
+
+# --- engine: pyperplan (in-process) -------------------------------------------------------------
+
+
+def _pyperplan_parse(domain_text: str, problem_text: str) -> Any:
+    from pyperplan.pddl.parser import Parser  # type: ignore[import-untyped]
+
+    parser = Parser(None)
+    parser.domInput = domain_text
+    parser.probInput = problem_text
+    try:
+        domain = parser.parse_domain(read_from_file=False)
+        return parser.parse_problem(domain, read_from_file=False)
+    except Exception as exc:  # pyperplan raises ValueError/SemanticError/ParseError alike
+        raise PddlError(f"pyperplan cannot read the PDDL: {exc}") from None
+
+
+def _run_pyperplan(problem: Any, mode: str, deadline: float | None) -> _Outcome:
+    from pyperplan.grounding import ground  # type: ignore[import-untyped]
+    from pyperplan.heuristics.lm_cut import LmCutHeuristic  # type: ignore[import-untyped]
+    from pyperplan.heuristics.relaxation import hFFHeuristic  # type: ignore[import-untyped]
+
+    t0 = time.perf_counter()
+    try:
+        task = ground(problem)
+    except Exception as exc:
+        return _Outcome(PlanStatus.ERROR, (), None, f"pyperplan grounding failed: {exc}", {})
+    ground_s = time.perf_counter() - t0
+    if task.goals <= task.initial_state:
+        stats = {"ground_actions": len(task.operators), "expanded": 0, "evaluated": 0}
+        return _Outcome(PlanStatus.SOLVED, (), 0.0, "the start satisfies the goal", stats)
+    if mode == "optimal":
+        heuristic, algorithm = LmCutHeuristic(task), "astar"
+    else:
+        heuristic, algorithm = hFFHeuristic(task), SATISFICING_SEARCH
+    res = best_first_search(task, heuristic, algorithm, deadline)
+    stats = {
+        "ground_actions": len(task.operators),
+        "expanded": res.expanded,
+        "evaluated": res.evaluated,
+    }
+    how = f"{algorithm}+{'lmcut' if mode == 'optimal' else 'hff'}, grounding {ground_s:.4f} s"
+    if res.outcome is SearchOutcome.SOLVED:
+        steps = tuple(_split_step(op) for op in res.operators)
+        return _Outcome(PlanStatus.SOLVED, steps, res.search_s, how, stats)
+    if res.outcome is SearchOutcome.TIMEOUT:
+        return _Outcome(PlanStatus.TIMEOUT, (), res.search_s, f"timed out ({how})", stats)
+    return _Outcome(
+        PlanStatus.UNSOLVABLE, (), res.search_s, f"no plan exists (search exhausted; {how})", stats
+    )
+
+
+# --- engine: Fast Downward through unified-planning ---------------------------------------------
+
+_FD_SEARCH_TIME = re.compile(r"Search time:\s*([0-9.eE+-]+)s")
+_FD_EXPANDED = re.compile(r"Expanded (\d+) state")
+_FD_EVALUATED = re.compile(r"Evaluated (\d+) state")
+
+
+def _run_fast_downward(up_problem: Any, mode: str, timeout: float | None) -> _Outcome:
+    from unified_planning.engines import PlanGenerationResultStatus as S
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+    get_environment().credits_stream = None
+    name = "fast-downward-opt" if mode == "optimal" else "fast-downward"
+    with OneshotPlanner(name=name) as planner, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res = planner.solve(up_problem, timeout=timeout)
+        except Exception as exc:  # unsupported problem kinds and engine crashes
+            return _Outcome(PlanStatus.ERROR, (), None, f"{name} failed: {exc}", {})
+    logs = "\n".join(m.message for m in res.log_messages or ())
+    m = _FD_SEARCH_TIME.findall(logs)
+    search_s = float(m[-1]) if m else None
+    stats: dict[str, int] = {}
+    for key, rx in (("expanded", _FD_EXPANDED), ("evaluated", _FD_EVALUATED)):
+        found = rx.findall(logs)
+        if found:
+            stats[key] = int(found[-1])
+    status_map = {
+        S.SOLVED_SATISFICING: PlanStatus.SOLVED,
+        S.SOLVED_OPTIMALLY: PlanStatus.SOLVED,
+        S.UNSOLVABLE_PROVEN: PlanStatus.UNSOLVABLE,
+        S.UNSOLVABLE_INCOMPLETELY: PlanStatus.UNSOLVABLE,
+        S.TIMEOUT: PlanStatus.TIMEOUT,
+    }
+    status = status_map.get(res.status, PlanStatus.ERROR)
+    steps: tuple[tuple[str, ...], ...] = ()
+    if status is PlanStatus.SOLVED and res.plan is not None:
+        steps = tuple(
+            (ai.action.name, *(str(p.object().name) for p in ai.actual_parameters))
+            for ai in res.plan.actions
+        )
+    message = f"{name}: {res.status.name.lower()}"
+    if status is PlanStatus.ERROR:
+        message += f" ({logs.strip().splitlines()[-1] if logs.strip() else 'no log'})"
+    return _Outcome(status, steps, search_s, message, stats)
+
+
+ENGINES = Registry("planner engine")
+ENGINES["auto"] = "pyperplan for small problems, fast-downward for large ones"
+ENGINES["pyperplan"] = "in-process: pyperplan grounding + heuristics, best-first search"
+ENGINES["fast-downward"] = "Fast Downward through unified-planning (a subprocess)"
+
+
+def _check_args(mode: str, engine: str, timeout: float | None) -> None:
+    if mode not in MODES:
+        raise InputError(f"unknown planning mode {mode!r}; valid modes: {', '.join(MODES)}")
+    ENGINES.lookup(engine)
+    if timeout is not None and not timeout > 0:
+        raise InputError(f"timeout must be positive seconds, got {timeout}")
+
+
+def _choose(engine: str, mode: str, n_ground_actions: int) -> str:
+    if engine != "auto":
+        return engine
+    return "pyperplan" if n_ground_actions <= AUTO_MAX_GROUND_ACTIONS[mode] else "fast-downward"
+
+
+def _optimal(engine: str, mode: str) -> bool:
+    return mode == "optimal"  # both engines run an admissible A* (LM-cut) in optimal mode
+
+
+# --- cube-world tasks ---------------------------------------------------------------------------
+
+
+def plan_task(
+    task: Task,
+    mode: Mode | str = "satisficing",
+    timeout: float | None = 10.0,
+    engine: str = "auto",
+) -> PlanResult:
+    """Plan ``task`` (from ``task.start``, which may be an observed state) with a PDDL planner.
+
+    Args:
+        task: The task; re-planning passes the observed placement as ``start``.
+        mode: ``"satisficing"`` (fast, usually short plans) or ``"optimal"`` (shortest plans).
+        timeout: Wall-clock limit for the planner [s], or None.
+        engine: ``"auto"``, ``"pyperplan"`` or ``"fast-downward"`` (see the module docstring).
+
+    Returns:
+        A :class:`PlanResult`; ``actions`` holds the validated plan when ``status`` is SOLVED.
+        A start that already satisfies the goal gives SOLVED with no actions.
+
+    Raises:
+        InputError: Unknown mode or engine, or a non-positive timeout.
+    """
+    _check_args(mode, engine, timeout)
+    t0 = time.perf_counter()
+    deadline = None if timeout is None else t0 + timeout
+    n_ground = len(task.cells) ** 2 * len(task.cubes)
+    chosen = _choose(engine, mode, n_ground)
+    if task.goal_satisfied(task.start):
+        return PlanResult(
+            PlanStatus.SOLVED,
+            planner_s=time.perf_counter() - t0,
+            search_s=0.0,
+            engine=chosen,
+            mode=mode,
+            optimal=True,
+            message="the start satisfies the goal",
+        )
+    if chosen == "pyperplan":
+        problem = _pyperplan_parse(DOMAIN_PDDL, problem_pddl(task))
+        out = _run_pyperplan(problem, mode, deadline)
+    else:
+        from dmptamp.symbolic.model import up_problem
+
+        out = _run_fast_downward(up_problem(task), mode, timeout)
+    actions: tuple[PickPlace, ...] = ()
+    status, message = out.status, out.message
+    if status is PlanStatus.SOLVED:
+        try:
+            actions = _steps_to_actions(task, out.steps)
+            validate_plan(task, actions)
+        except PlanValidationError as exc:
+            status, message, actions = PlanStatus.INVALID_PLAN, f"{message}; {exc}", ()
+    planner_s = time.perf_counter() - t0
+    log.info(
+        "planned %s with %s: %s, %d actions, %.4f s",
+        task.name,
+        chosen,
+        status.value,
+        len(actions),
+        planner_s,
+    )
+    return PlanResult(
+        status,
+        actions=actions,
+        steps=out.steps if status is PlanStatus.SOLVED else (),
+        planner_s=planner_s,
+        search_s=out.search_s,
+        engine=chosen,
+        mode=mode,
+        optimal=status is PlanStatus.SOLVED and _optimal(chosen, mode),
+        message=message,
+        stats=out.stats,
+    )
+
+
+def _steps_to_actions(task: Task, steps: tuple[tuple[str, ...], ...]) -> tuple[PickPlace, ...]:
+    cubes = {k.lower(): k for k in task.cubes}
+    actions = []
+    for step in steps:
+        if len(step) != 4 or step[0].lower() != "pickplace":
+            raise PlanValidationError(f"not a cube-world action: {step}")
+        src, dst = parse_cell_name(step[1]), parse_cell_name(step[2])
+        cube = cubes.get(step[3].lower())
+        if src is None or dst is None or cube is None:
+            raise PlanValidationError(f"unknown object in action {step}")
+        actions.append(PickPlace(cube, src, dst))
+    return tuple(actions)
