@@ -200,10 +200,10 @@ def read_training_time(policy_dir: str | os.PathLike[str] | None) -> dict[str, A
     return {"source": str(path), "seconds": found} if found else None
 
 
-def _default_policy_dir() -> Path:
-    root = os.environ.get("DMPTAMP_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "dmptamp"
-    return base / "policy-thesis"
+def _default_policy_dir(formulation: str = "thesis") -> Path:
+    from dmptamp.policy.default import cache_dir
+
+    return cache_dir(formulation)
 
 
 def make_tasks(
@@ -265,7 +265,8 @@ def run_comparison(
         quick: The small run (``dmptamp compare --quick``, the demo report).
         seed: Root seed of the tasks and solvers.
         policy: dmptamp's shape policy (default: ``dmptamp.policy.default_policy()``).
-        policy_dir: Where the policy's ``train.json`` is (default: the default policy's cache).
+        policy_dir: Where the policy's ``train.json`` is (default: the default policy's cache
+            directory of the policy's formulation).
         time_limit_s: Wall-clock limit of the baseline's online compute per task [s].
         solvers: Override the systems (default :func:`default_solvers`).
         progress: Called with each task record as it finishes.
@@ -292,8 +293,9 @@ def run_comparison(
             from dmptamp.policy import default_policy
 
             policy = default_policy()
-            policy_dir = policy_dir or _default_policy_dir()
         solvers = default_solvers(task_planning, policy, time_limit_s)
+    if policy_dir is None and policy is not None:
+        policy_dir = _default_policy_dir(str(getattr(policy, "formulation", "thesis")))
     tasks = make_tasks(lengths, seeds, seed)
     cold: dict[str, float] = {}
     warm_task = make_tasks((2,), 1, seed + 1)[0][2]

@@ -187,12 +187,14 @@ class IdtmpSolver:
         finally:
             clock.motion_s += time.perf_counter() - t0
 
-    def _execute(self, world: World, qs: np.ndarray, clock: _Clock) -> str:
+    def _execute(
+        self, world: World, qs: np.ndarray, clock: _Clock, pick_target: str | None = None
+    ) -> str:
         t0 = time.perf_counter()
         try:
             length = float(np.sum(np.max(np.abs(np.diff(qs, axis=0)), axis=1)))
             duration = max(self.config.execution_s, length / 1.5)  # at most ~1.5 rad/s
-            result = world.execute(qs, duration=duration)
+            result = world.execute(qs, duration=duration, pick_target=pick_target)
             return str(result.status.value)
         finally:
             clock.execution_s += time.perf_counter() - t0
@@ -223,7 +225,7 @@ class IdtmpSolver:
         ok = False
         if qs is None:
             record["status"] = f"pick {why}"
-        elif (status := self._execute(world, qs, clock)) != "success":
+        elif (status := self._execute(world, qs, clock, action.cube)) != "success":
             record["status"] = f"pick execute: {status}"
         else:
             t0 = time.perf_counter()
