@@ -30,7 +30,9 @@ from dmptamp.symbolic.planner import (
     PddlError,
     PlanResult,
     PlanStatus,
+    plan_pddl,
     plan_task,
+    read_pddl,
 )
 from dmptamp.symbolic.task import Cell, PickPlace, Task, TaskError
 from dmptamp.symbolic.taskfile import TaskFile, TaskFileError, load_task_file, task_file_text
@@ -52,8 +54,10 @@ __all__ = [
     "load_task_file",
     "max_plan_length",
     "optimal_plan_length",
+    "plan_pddl",
     "plan_task",
     "random_task",
+    "read_pddl",
     "simulate_plan",
     "task_file_text",
     "task_with_plan_length",

@@ -42,7 +42,7 @@ MODES = ("satisficing", "optimal")
 
 #: ``auto`` uses ``pyperplan`` while the grounded action count (cells² x cubes for the cube world)
 #: stays at or below this, else ``fast-downward`` (benchmarks/bench_plan.py).
-AUTO_MAX_GROUND_ACTIONS = {"satisficing": 2000, "optimal": 800}
+AUTO_MAX_GROUND_ACTIONS = {"satisficing": 2000, "optimal": 300}
 
 
 #: search of the in-process engine in satisficing mode (benchmarks/bench_plan.py compares them).
@@ -183,7 +183,7 @@ def _run_pyperplan(problem: Any, mode: str, deadline: float | None) -> _Outcome:
     if res.outcome is SearchOutcome.TIMEOUT:
         return _Outcome(PlanStatus.TIMEOUT, (), res.search_s, f"timed out ({how})", stats)
     return _Outcome(
-        PlanStatus.UNSOLVABLE, (), res.search_s, f"no plan exists (search exhausted; {how})", stats
+        PlanStatus.UNSOLVABLE, (), res.search_s, f"search space exhausted ({how})", stats
     )
 
 
@@ -347,3 +347,141 @@ def _steps_to_actions(task: Task, steps: tuple[tuple[str, ...], ...]) -> tuple[P
             raise PlanValidationError(f"unknown object in action {step}")
         actions.append(PickPlace(cube, src, dst))
     return tuple(actions)
+
+
+# --- plain PDDL problems ------------------------------------------------------------------------
+
+
+def read_pddl(domain_text: str, problem_text: str) -> Any:
+    """Parse a PDDL domain and problem with unified-planning's reader.
+
+    Raises:
+        PddlError: The text is not PDDL unified-planning can read.
+    """
+    from unified_planning.io import PDDLReader
+
+    from dmptamp.symbolic.model import silence_credits
+
+    silence_credits()
+    try:
+        return PDDLReader().parse_problem_string(domain_text, problem_text)
+    except Exception as exc:  # pyparsing, UPException and KeyError all mean "cannot read"
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise PddlError(f"cannot read the PDDL domain/problem: {first}") from None
+
+
+def _n_ground_actions(problem: Any) -> int:
+    """Upper bound on ground actions: the product of each parameter's object count, summed."""
+    total = 0
+    for act in problem.actions:
+        n = 1
+        for p in act.parameters:
+            n *= len(list(problem.objects(p.type)))
+        total += n
+    return total
+
+
+def _pyperplan_supports(problem: Any) -> bool:
+    from up_pyperplan.engine import EngineImpl  # type: ignore[import-untyped]
+
+    return bool(EngineImpl.supports(problem.kind))
+
+
+def _validate_steps(
+    problem: Any, steps: tuple[tuple[str, ...], ...]
+) -> tuple[tuple[str, ...], ...]:
+    """Validate ``steps`` on ``problem`` with unified-planning's ``PlanValidator``.
+
+    Returns:
+        The steps with object names spelled as in the problem (pyperplan lower-cases them).
+
+    Raises:
+        PlanValidationError: An action or object is unknown or the plan is invalid.
+    """
+    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import PlanValidator
+
+    objects = {o.name.lower(): o for o in problem.all_objects}
+    actions = {a.name.lower(): a for a in problem.actions}
+    instances = []
+    for step in steps:
+        act = actions.get(step[0].lower())
+        args = [objects.get(a.lower()) for a in step[1:]]
+        if act is None or any(a is None for a in args):
+            raise PlanValidationError(f"plan step {step} names an unknown action or object")
+        instances.append(ActionInstance(act, args))
+    with PlanValidator(problem_kind=problem.kind) as validator:
+        res = validator.validate(problem, SequentialPlan(instances))
+    if res.status.name != "VALID":
+        reason = getattr(res, "reason", None) or getattr(res, "inapplicable_action", "")
+        raise PlanValidationError(f"the plan is invalid: {reason}")
+    return tuple(
+        (i.action.name, *(p.object().name for p in i.actual_parameters)) for i in instances
+    )
+
+
+def plan_pddl(
+    domain_text: str,
+    problem_text: str,
+    mode: Mode | str = "satisficing",
+    timeout: float | None = 10.0,
+    engine: str = "auto",
+) -> PlanResult:
+    """Solve a plain PDDL problem (any STRIPS domain the engines accept, e.g. the cube world
+    written by others with freely named objects and partial goals).
+
+    The plan is validated with unified-planning's ``PlanValidator`` before it is returned.
+
+    Args:
+        domain_text: The PDDL domain.
+        problem_text: The PDDL problem.
+        mode: ``"satisficing"`` or ``"optimal"``.
+        timeout: Wall-clock limit [s], or None.
+        engine: ``"auto"``, ``"pyperplan"`` or ``"fast-downward"``.
+
+    Returns:
+        A :class:`PlanResult` with ``steps`` (``actions`` stays empty: objects need not be
+        grid cells).
+
+    Raises:
+        PddlError: The PDDL cannot be read, or ``engine="pyperplan"`` cannot handle it.
+    """
+    _check_args(mode, engine, timeout)
+    t0 = time.perf_counter()
+    deadline = None if timeout is None else t0 + timeout
+    problem = read_pddl(domain_text, problem_text)
+    strips = _pyperplan_supports(problem)
+    if engine == "pyperplan" and not strips:
+        raise PddlError(
+            f"pyperplan handles STRIPS with typing only; this problem has {problem.kind.features}; "
+            "use --engine fast-downward"
+        )
+    chosen = (
+        _choose(engine, mode, _n_ground_actions(problem))
+        if strips
+        else ("fast-downward" if engine == "auto" else engine)
+    )
+    if chosen == "pyperplan":
+        out = _run_pyperplan(_pyperplan_parse(domain_text, problem_text), mode, deadline)
+    else:
+        remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.01)
+        out = _run_fast_downward(problem, mode, remaining)
+    status, message, steps = out.status, out.message, out.steps
+    if status is PlanStatus.SOLVED:
+        try:
+            steps = _validate_steps(problem, steps)
+        except PlanValidationError as exc:
+            status, message, steps = PlanStatus.INVALID_PLAN, f"{message}; {exc}", ()
+    else:
+        steps = ()
+    return PlanResult(
+        status,
+        steps=steps,
+        planner_s=time.perf_counter() - t0,
+        search_s=out.search_s,
+        engine=chosen,
+        mode=mode,
+        optimal=status is PlanStatus.SOLVED and _optimal(chosen, mode),
+        message=message,
+        stats=out.stats,
+    )

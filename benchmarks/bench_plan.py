@@ -1,0 +1,107 @@
+"""Task-planning time: engines and searches on thesis-size tasks, and growth with plan length.
+
+Prints medians of the whole planner call (model, parsing, grounding, search, validation) and of
+the search alone as each engine reports it, for
+
+1. 3x3 grid, 8 cubes, random SPEC §2 tasks: every engine x mode (the target: whole call <= 50 ms);
+2. the in-process engine's searches (eager GBFS vs lazy GBFS with preferred operators, both hFF):
+   time, evaluations and excess length over the optimum;
+3. growth with optimal plan length 3..12 (3x3, 8 cubes), satisficing and optimal;
+4. larger worlds: 4x4 with 15 cubes and 5x5 with 24 cubes (one free cell).
+
+Run: .venv/bin/python benchmarks/bench_plan.py [--quick]
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+import numpy as np
+
+import dmptamp.symbolic.planner as planner
+from dmptamp.symbolic import optimal_plan_length, plan_task, random_task, task_with_plan_length
+
+
+def med(xs: list[float]) -> float:
+    return statistics.median(xs) if xs else float("nan")
+
+
+def run(tasks: list, mode: str, engine: str) -> dict[str, float]:
+    whole, search, excess, evals = [], [], [], []
+    for t in tasks:
+        r = plan_task(t, mode=mode, engine=engine, timeout=60)
+        assert r.solved, r.message
+        whole.append(r.planner_s)
+        if r.search_s is not None:
+            search.append(r.search_s)
+        excess.append(len(r.actions) - optimal_plan_length(t))
+        evals.append(r.stats.get("evaluated", 0))
+    return {
+        "whole": med(whole),
+        "whole_max": max(whole),
+        "search": med(search),
+        "excess": float(np.mean(excess)),
+        "evals": med(evals),
+    }
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv
+    n = 5 if quick else 15
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(2021)
+    plan_task(random_task(rng), engine="fast-downward")  # warm-up: imports, FD credits
+    plan_task(random_task(rng), engine="pyperplan")
+    tasks = [random_task(rng, name=f"t{i}") for i in range(n)]
+    lengths = [optimal_plan_length(t) for t in tasks]
+    print(f"== 1. 3x3, 8 cubes, {n} random tasks (optimal lengths {min(lengths)}..{max(lengths)})")
+    print(f"{'engine':<15}{'mode':<13}{'whole med':>11}{'whole max':>11}{'search med':>12}"
+          f"{'excess len':>11}")  # fmt: skip
+    rows = {}
+    for engine in ("pyperplan", "fast-downward", "auto"):
+        for mode in ("satisficing", "optimal"):
+            r = run(tasks, mode, engine)
+            rows[engine, mode] = r
+            print(f"{engine:<15}{mode:<13}{r['whole'] * 1e3:9.1f}ms{r['whole_max'] * 1e3:9.1f}ms"
+                  f"{r['search'] * 1e3:10.2f}ms{r['excess']:11.2f}")  # fmt: skip
+    ratio = (
+        rows["fast-downward", "satisficing"]["whole"] / rows["pyperplan", "satisficing"]["whole"]
+    )
+    print(f"ratio fast-downward / pyperplan (satisficing, whole call): {ratio:.1f}x")
+
+    print("\n== 2. in-process searches (hFF), same tasks")
+    for search in ("gbfs", "lazy-gbfs"):
+        planner.SATISFICING_SEARCH = search
+        r = run(tasks, "satisficing", "pyperplan")
+        print(f"{search:<10} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
+              f"evaluations {r['evals']:5.0f}  excess length {r['excess']:.2f}")  # fmt: skip
+    planner.SATISFICING_SEARCH = "lazy-gbfs"
+
+    print("\n== 3. growth with optimal plan length (3x3, 8 cubes), median of whole call [ms]")
+    per = 3 if quick else 5
+    print(f"{'length':>6}{'auto sat':>11}{'search':>9}{'auto opt':>11}{'search':>9}"
+          f"{'fd sat':>9}{'fd opt':>9}")  # fmt: skip
+    for n_moves in range(3, 13):
+        ts = [task_with_plan_length(rng, n_moves) for _ in range(per)]
+        a, o = run(ts, "satisficing", "auto"), run(ts, "optimal", "auto")
+        fs, fo = run(ts, "satisficing", "fast-downward"), run(ts, "optimal", "fast-downward")
+        print(f"{n_moves:6d}{a['whole'] * 1e3:11.1f}{a['search'] * 1e3:9.2f}"
+              f"{o['whole'] * 1e3:11.1f}{o['search'] * 1e3:9.2f}"
+              f"{fs['whole'] * 1e3:9.1f}{fo['whole'] * 1e3:9.1f}")  # fmt: skip
+
+    print("\n== 4. larger worlds (satisficing), median whole call and search [s]")
+    for rows_, cols, cubes in ((4, 4, 15), (5, 5, 24)):
+        ts = [random_task(rng, rows_, cols, cubes) for _ in range(2 if quick else 3)]
+        for engine in ("pyperplan", "fast-downward"):
+            r = run(ts, "satisficing", engine)
+            opt = np.mean([optimal_plan_length(t) for t in ts])
+            print(f"{rows_}x{cols} {cubes:2d} cubes {engine:<14} whole {r['whole']:7.3f} s  "
+                  f"search {r['search']:7.3f} s  mean optimal length {opt:.1f}, "
+                  f"excess {r['excess']:.2f}")  # fmt: skip
+    print(f"\n(total {time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
