@@ -1,0 +1,69 @@
+"""``dmptamp plan``: task files, random tasks and PDDL files, exit codes and written files."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dmptamp.cli import main
+from dmptamp.symbolic import PickPlace, load_task_file, validate_plan
+
+ROOT = Path(__file__).parents[2]
+TASKS = ROOT / "examples" / "tasks"
+PDDL = ROOT / "examples" / "pddl"
+
+
+def test_task_file_plan_and_out_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    code = main(["plan", "--task", str(TASKS / "thesis_3x3.toml"), "--out", str(out), "--json"])
+    assert code == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["status"] == "solved"
+    task = load_task_file(TASKS / "thesis_3x3.toml").task
+    actions = [PickPlace(a["cube"], tuple(a["from"]), tuple(a["to"])) for a in record["actions"]]
+    validate_plan(task, actions)
+    assert sorted(p.name for p in out.iterdir()) == [
+        "domain.pddl", "plan.json", "plan.txt", "problem.pddl"
+    ]  # fmt: skip
+    assert len((out / "plan.txt").read_text().splitlines()) == len(actions) + 1
+    # the written PDDL solves again through the --domain/--problem path, to the same length
+    code = main(["plan", "--domain", str(out / "domain.pddl"), "--problem",
+                 str(out / "problem.pddl"), "--json", "--mode", "optimal"])  # fmt: skip
+    again = json.loads(capsys.readouterr().out)
+    assert code == 0 and again["length"] == 8 and again["optimal"]
+
+
+def test_unsolvable_goal_exits_1(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--task", str(TASKS / "unsolvable_full_grid.toml")]) == 1
+    assert "unsolvable" in capsys.readouterr().err
+
+
+def test_malformed_task_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[grid]\nrows = 2\ncols = 2\n[start]\n"0,0" = "a"\n"0,1" = "a"\n[goal]\n')
+    assert main(["plan", "--task", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert 'start."0,1" (line 6)' in err and "two cells" in err
+
+
+def test_free_names_partial_goal(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["plan", "--domain", str(PDDL / "cube_world_untyped.pddl"),
+                 "--problem", str(PDDL / "kitchen_shelf.pddl")])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0 and "solved, 3 actions" in out and "(pickplace" in out
+
+
+def test_random_task(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--random", "3", "--rows", "2", "--cols", "3", "--cubes", "4"]) == 0
+    assert "random-3: solved" in capsys.readouterr().out
+
+
+def test_bad_usage_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan"]) == 2
+    assert main(["plan", "--domain", str(PDDL / "cube_world.pddl")]) == 2
+    assert main(["plan", "--task", str(tmp_path / "missing.toml")]) == 2
+    garbage = tmp_path / "p.pddl"
+    garbage.write_text("(define (problem")
+    assert main(["plan", "--domain", str(PDDL / "cube_world.pddl"), "--problem",
+                 str(garbage)]) == 2  # fmt: skip
+    assert "cannot read the PDDL" in capsys.readouterr().err
