@@ -1,0 +1,193 @@
+"""Inverse kinematics of the arm: a closed form for the UR5e and a differential-IK fallback.
+
+Two solvers sit behind a registry by name (:data:`IK_SOLVERS`):
+
+* ``"analytic_ur5e"``: the closed-form inverse kinematics of the UR arms after K. P. Hawkins,
+  *Analytic Inverse Kinematics for the Universal Robots UR-5/UR-10 Arms*, Georgia Tech, 2013,
+  with the UR5e's Denavit-Hartenberg parameters measured from the Menagerie model (its joint zeros
+  equal the DH zeros and ``attachment_site`` is the DH flange frame; a test checks this). All eight
+  solution branches of every waypoint are computed at once in numpy; the executed branch is the one
+  closest to the start configuration, unwrapped along the path so that it stays continuous.
+* ``"mink"``: differential IK with mink (``FrameTask`` + ``ConfigurationLimit``, daqp), warm-started
+  waypoint after waypoint, for arms without a closed form. It lives in :mod:`dmptamp.sim.world`
+  because it needs the MuJoCo model.
+
+Notation: ``T06`` is the flange pose in the arm's base frame (4x4); ``qs`` joint trajectories of
+shape (n, 6) [rad]; a *branch* is one of the 8 sign choices (shoulder, wrist, elbow).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# UR5e DH parameters as the Menagerie MJCF encodes them (body offsets of ur5e.xml) [m].
+UR5E_D = np.array([0.163, 0.0, 0.0, 0.134, 0.1, 0.1])
+UR5E_A = np.array([0.0, -0.425, -0.392, 0.0, 0.0, 0.0])
+UR5E_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
+
+# The 8 branches as signs (shoulder, wrist, elbow), in a fixed order.
+BRANCH_SIGNS = np.array(
+    [(s1, s5, s3) for s1 in (1.0, -1.0) for s5 in (1.0, -1.0) for s3 in (1.0, -1.0)]
+)
+
+
+def _dh(theta: np.ndarray, i: int) -> np.ndarray:
+    """DH transforms of joint ``i`` for angles ``theta`` of any shape S -> (S..., 4, 4)."""
+    c, s = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(UR5E_ALPHA[i]), np.sin(UR5E_ALPHA[i])
+    out = np.zeros((*np.shape(theta), 4, 4))
+    out[..., 0, 0] = c
+    out[..., 0, 1] = -s * ca
+    out[..., 0, 2] = s * sa
+    out[..., 0, 3] = UR5E_A[i] * c
+    out[..., 1, 0] = s
+    out[..., 1, 1] = c * ca
+    out[..., 1, 2] = -c * sa
+    out[..., 1, 3] = UR5E_A[i] * s
+    out[..., 2, 1] = sa
+    out[..., 2, 2] = ca
+    out[..., 2, 3] = UR5E_D[i]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _inv(T: np.ndarray) -> np.ndarray:
+    """Inverse of rigid transforms, shape (..., 4, 4)."""
+    R = T[..., :3, :3]
+    Rt = np.swapaxes(R, -1, -2)
+    out = np.zeros_like(T)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def ur5e_fk(qs: np.ndarray) -> np.ndarray:
+    """Flange poses of the UR5e in its base frame.
+
+    Args:
+        qs: Joint angles, shape (..., 6) [rad].
+
+    Returns:
+        Transforms ``flange2base``, shape (..., 4, 4).
+    """
+    qs = np.asarray(qs, dtype=float)
+    T = _dh(qs[..., 0], 0)
+    for i in range(1, 6):
+        T = T @ _dh(qs[..., i], i)
+    return T
+
+
+def ur5e_ik_all(T06: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All eight closed-form solutions for each target flange pose (Hawkins 2013).
+
+    Args:
+        T06: Target flange poses in the base frame, shape (n, 4, 4).
+
+    Returns:
+        ``(qs, ok)``: joint angles of shape (n, 8, 6) [rad] wrapped to (-π, π], and a boolean mask
+        (n, 8) of the branches that exist (target within reach, not at the wrist singularity).
+    """
+    d4, d6 = UR5E_D[3], UR5E_D[5]
+    a2, a3 = UR5E_A[1], UR5E_A[2]
+    n = T06.shape[0]
+    R = T06[:, :3, :3]
+    p = T06[:, :3, 3]
+    s1 = BRANCH_SIGNS[:, 0][None, :]
+    s5 = BRANCH_SIGNS[:, 1][None, :]
+    s3 = BRANCH_SIGNS[:, 2][None, :]
+    ok = np.ones((n, 8), dtype=bool)
+
+    # θ1 from the wrist centre p05 (Hawkins eq. for the shoulder).
+    p05 = p - d6 * R[:, :, 2]
+    r05 = np.hypot(p05[:, 0], p05[:, 1])
+    ratio = d4 / np.maximum(r05, 1e-12)
+    ok &= (np.abs(ratio) <= 1.0)[:, None]
+    phi = np.arccos(np.clip(ratio, -1.0, 1.0))
+    psi = np.arctan2(p05[:, 1], p05[:, 0])
+    th1 = psi[:, None] + s1 * phi[:, None] + np.pi / 2
+    c1, sn1 = np.cos(th1), np.sin(th1)
+
+    # θ5 from the flange position projected on the shoulder's normal.
+    arg5 = (p[:, 0, None] * sn1 - p[:, 1, None] * c1 - d4) / d6
+    ok &= np.abs(arg5) <= 1.0
+    th5 = s5 * np.arccos(np.clip(arg5, -1.0, 1.0))
+    sn5 = np.sin(th5)
+    ok &= np.abs(sn5) > 1e-6
+    sn5_safe = np.where(np.abs(sn5) > 1e-6, sn5, 1e-6)
+
+    # θ6 from the base axes seen from the flange.
+    x0x, x0y = R[:, 0, 0, None], R[:, 0, 1, None]
+    y0x, y0y = R[:, 1, 0, None], R[:, 1, 1, None]
+    th6 = np.arctan2((-x0y * sn1 + y0y * c1) / sn5_safe, (x0x * sn1 - y0x * c1) / sn5_safe)
+
+    # Planar 3R problem for θ2, θ3, θ4.
+    T01 = _dh(th1, 0)
+    T45 = _dh(th5, 4)
+    T56 = _dh(th6, 5)
+    T14 = _inv(T01) @ T06[:, None] @ _inv(T45 @ T56)
+    # The three parallel axes make a planar 2R arm in frame 1's x-y plane.
+    p14x, p14y = T14[..., 0, 3], T14[..., 1, 3]
+    r14_sq = p14x**2 + p14y**2
+    arg3 = (r14_sq - a2**2 - a3**2) / (2 * a2 * a3)
+    ok &= np.abs(arg3) <= 1.0
+    th3 = s3 * np.arccos(np.clip(arg3, -1.0, 1.0))
+    th2 = np.arctan2(p14y, p14x) - np.arctan2(a3 * np.sin(th3), a2 + a3 * np.cos(th3))
+    T13 = _dh(th2, 1) @ _dh(th3, 2)
+    T34 = _inv(T13) @ T14
+    th4 = np.arctan2(T34[..., 1, 0], T34[..., 0, 0])
+    qs = np.stack([th1, th2, th3, th4, th5, th6], axis=-1)
+    qs = np.angle(np.exp(1j * qs))  # wrap to (-π, π]
+    return qs, ok
+
+
+def select_branch(
+    qs_all: np.ndarray,
+    ok: np.ndarray,
+    q_start: np.ndarray,
+    limits: np.ndarray,
+    max_step: float = 0.5,
+) -> tuple[np.ndarray | None, int | None, str]:
+    """Pick one continuous solution branch along a path.
+
+    Every branch is unwrapped along the path (``np.unwrap``), shifted by whole turns to start
+    nearest ``q_start`` and to fit the joint limits; the feasible branch whose first configuration
+    is nearest ``q_start`` wins.
+
+    Args:
+        qs_all: Solutions, shape (n, 8, 6) [rad].
+        ok: Existence mask, shape (n, 8).
+        q_start: Reference configuration, shape (6,) [rad].
+        limits: Joint limits, shape (6, 2) [rad].
+        max_step: Largest joint change between waypoints allowed on one branch [rad].
+
+    Returns:
+        ``(qs, i_failed, message)``: the joint trajectory (n, 6) or None, and on failure the index
+        of the first waypoint that no branch could pass.
+    """
+    n = qs_all.shape[0]
+    un = np.unwrap(qs_all, axis=0)  # (n, 8, 6)
+    turns = np.round((q_start[None, :] - un[0]) / (2 * np.pi))  # (8, 6)
+    un = un + 2 * np.pi * turns[None]
+    lo, hi = limits[:, 0], limits[:, 1]
+    # Shift a joint by one turn if that brings the whole branch inside its limits.
+    for shift in (2 * np.pi, -2 * np.pi):
+        out = ((un < lo) | (un > hi)).any(axis=0)  # (8, 6)
+        cand = un + shift
+        cand_in = ((cand >= lo) & (cand <= hi)).all(axis=0)
+        fix = out & cand_in
+        un = np.where(fix[None], cand, un)
+    within = (un >= lo) & (un <= hi)  # (n, 8, 6)
+    steps = np.zeros((n, 8))
+    if n > 1:
+        steps[1:] = np.abs(np.diff(un, axis=0)).max(axis=-1)
+    good = ok & within.all(axis=-1) & (steps <= max_step)  # (n, 8)
+    full = good.all(axis=0)
+    if not full.any():
+        # The failing waypoint is the furthest that any branch reaches.
+        i_failed = int(np.argmax(~good, axis=0).max())
+        return None, i_failed, f"no continuous IK branch beyond waypoint {i_failed}"
+    dist = np.linalg.norm(un[0] - q_start[None, :], axis=-1)
+    dist = np.where(full, dist, np.inf)
+    b = int(np.argmin(dist))
+    return un[:, b, :], None, ""

@@ -1,0 +1,1038 @@
+"""The simulated world: build, observe, IK, validate, execute, grasp, release, render.
+
+One :class:`World` owns two copies of the compiled scene: the *physics* model that is stepped, and
+a *checker* copy used only for collision queries (validation and :meth:`World.is_valid`), whose
+contact filters make every robot geom collide with the table and the cubes only, with a margin.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import enum
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from dmptamp.errors import Registry, SceneError, SimError
+from dmptamp.sim import scene as S
+from dmptamp.sim.config import Cell, SceneConfig, SimSettings, footprint
+from dmptamp.sim.kinematics import select_branch, ur5e_ik_all
+
+log = logging.getLogger(__name__)
+
+GRIPPER_CLOSED_CTRL = 255.0  # 2f85.xml: ctrlrange 0..255
+START_TOLERANCE = 0.05  # largest joint distance of a trajectory's first waypoint from q [rad]
+
+
+class Status(enum.Enum):
+    """Outcome of a world operation."""
+
+    SUCCESS = "success"
+    COLLISION = "collision"
+    IK_FAILED = "ik_failed"
+    GRASP_FAILED = "grasp_failed"  # the gripper closed on no cube
+    DROPPED = "dropped"  # a held cube slipped or fell during a movement
+    STUCK = "stuck"  # a cube still touches the pads after opening
+    TRACKING_ERROR = "tracking_error"  # the arm did not reach the trajectory's end
+    START_MISMATCH = "start_mismatch"  # the trajectory does not start at the current q
+    INVALID_INPUT = "invalid_input"  # wrong shapes or non-finite values
+
+
+@dataclass(frozen=True)
+class CubePose:
+    """Observed pose of one cube.
+
+    Attributes:
+        pos: Centre, shape (3,) [m].
+        yaw: Rotation about Z folded into [-π/4, π/4) (a square looks the same every 90°) [rad].
+        size: Side L̂ [m].
+        height: Height Ĥ [m].
+        corners: Top-view footprint, shape (4, 2) [m].
+        quat: Full orientation (w, x, y, z).
+    """
+
+    pos: np.ndarray
+    yaw: float
+    size: float
+    height: float
+    corners: np.ndarray
+    quat: np.ndarray
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the robot sees: cube poses, TCP, joints, and the symbolic state (SPEC §8.5).
+
+    Attributes:
+        cubes: Cube name -> pose.
+        tip: TCP position, shape (3,) [m].
+        q: Arm joints, shape (6,) [rad].
+        held: The cube in the gripper, if any.
+        occupancy: Cell -> the cube whose whole footprint lies in the cell's square, or None.
+        partial: ``(cube, cell)`` pairs where a cube's footprint overlaps a cell square partly.
+    """
+
+    cubes: dict[str, CubePose]
+    tip: np.ndarray
+    q: np.ndarray
+    held: str | None
+    occupancy: dict[Cell, str | None]
+    partial: tuple[tuple[str, Cell], ...]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint trajectory from a Cartesian one.
+
+    Attributes:
+        status: SUCCESS or IK_FAILED.
+        qs: Joint trajectory, shape (n, 6) [rad] (empty on failure).
+        i_failed: First waypoint that could not be solved.
+        message: Explanation on failure.
+    """
+
+    status: Status
+    qs: np.ndarray
+    i_failed: int | None = None
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    """Collision check of a joint trajectory.
+
+    Attributes:
+        status: SUCCESS or COLLISION (or INVALID_INPUT).
+        i_step: First colliding waypoint (nearest one if found between waypoints).
+        bodies: The colliding pair (robot/held side first).
+        message: Explanation.
+        n_checked: Configurations checked.
+    """
+
+    status: Status
+    i_step: int | None = None
+    bodies: tuple[str, str] | None = None
+    message: str = ""
+    n_checked: int = 0
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """A tracked movement.
+
+    Attributes:
+        status: SUCCESS, COLLISION, DROPPED, TRACKING_ERROR, START_MISMATCH or INVALID_INPUT.
+        wall_s: Wall-clock time of the simulation [s].
+        sim_s: Simulated time [s].
+        message: Explanation.
+        bodies: The colliding pair on COLLISION.
+    """
+
+    status: Status
+    wall_s: float
+    sim_s: float
+    message: str = ""
+    bodies: tuple[str, str] | None = None
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Closing or opening the gripper.
+
+    Attributes:
+        status: SUCCESS, GRASP_FAILED or STUCK.
+        cube: The cube grasped (grasp) or released (release).
+        message: Explanation.
+    """
+
+    status: Status
+    cube: str | None
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Full physics state plus the world's bookkeeping (see :meth:`World.snapshot`)."""
+
+    state: np.ndarray
+    ctrl: np.ndarray
+    held: str | None
+    held_rel: np.ndarray | None
+    eq_active: np.ndarray
+    eq_data: np.ndarray
+
+
+def fold_yaw(yaw: float | np.ndarray) -> Any:
+    """Fold a square's yaw into [-π/4, π/4) [rad]."""
+    return (np.asarray(yaw) + np.pi / 4) % (np.pi / 2) - np.pi / 4
+
+
+def _rz(yaw: np.ndarray) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros((*np.shape(yaw), 3, 3))
+    R[..., 0, 0], R[..., 0, 1] = c, -s
+    R[..., 1, 0], R[..., 1, 1] = s, c
+    R[..., 2, 2] = 1.0
+    return R
+
+
+# TCP orientation at yaw 0: fingers close along world Y, approach straight down (columns: the
+# flange's x, y, z axes in the world; the 2F-85's pads separate along the flange's x axis).
+FLANGE_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+IKSolverFn = Callable[["World", np.ndarray, np.ndarray, np.ndarray], IKResult]
+IK_SOLVERS = Registry("IK solver")
+
+
+def _analytic_ur5e(
+    world: World, tips: np.ndarray, yaws: np.ndarray, q_start: np.ndarray
+) -> IKResult:
+    """Closed-form UR5e IK of every waypoint, one continuous branch (see kinematics.py)."""
+    T = world.flange_targets(tips, yaws)
+    T06 = np.linalg.inv(world._base2world) @ T
+    qs_all, ok = ur5e_ik_all(T06)
+    qs, i_failed, msg = select_branch(
+        qs_all, ok, q_start, world.joint_limits, world.settings.max_ik_step
+    )
+    if qs is None:
+        return IKResult(Status.IK_FAILED, np.zeros((0, 6)), i_failed, msg)
+    return IKResult(Status.SUCCESS, qs)
+
+
+def _mink(world: World, tips: np.ndarray, yaws: np.ndarray, q_start: np.ndarray) -> IKResult:
+    """Differential IK with mink, warm-started along the path (for arms without a closed form)."""
+    import mink
+
+    solver = world._mink_solver()
+    cfg, task, limits = solver
+    q = cfg.q.copy()
+    q[:6] = q_start
+    cfg.update(q)
+    T = world.flange_targets(tips, yaws) @ world._flange2tcp
+    out = np.zeros((len(tips), 6))
+    dt = 0.05
+    for i in range(len(tips)):
+        task.set_target(mink.SE3.from_matrix(T[i]))
+        for _ in range(100):
+            vel = mink.solve_ik(cfg, [task], dt, "daqp", damping=1e-6, limits=limits)
+            cfg.integrate_inplace(vel, dt)
+            err = task.compute_error(cfg)
+            if np.linalg.norm(err[:3]) < 1e-5 and np.linalg.norm(err[3:]) < 1e-4:
+                break
+        else:
+            return IKResult(
+                Status.IK_FAILED, np.zeros((0, 6)), i, f"mink did not converge at waypoint {i}"
+            )
+        out[i] = cfg.q[:6]
+        if i and np.abs(out[i] - out[i - 1]).max() > world.settings.max_ik_step:
+            return IKResult(Status.IK_FAILED, np.zeros((0, 6)), i, f"branch jump at waypoint {i}")
+    return IKResult(Status.SUCCESS, out)
+
+
+IK_SOLVERS["analytic_ur5e"] = _analytic_ur5e
+IK_SOLVERS["mink"] = _mink
+
+
+class World:
+    """A UR5e + 2F-85 in front of a grid of cubes, simulated with MuJoCo.
+
+    Args:
+        config: The scene (default: SPEC §2).
+        settings: Physics and execution settings.
+
+    Raises:
+        SceneError: If a cell cannot be reached with a top-down grasp (the message names them).
+    """
+
+    def __init__(self, config: SceneConfig | None = None, settings: SimSettings | None = None):
+        self.config = config if config is not None else SceneConfig()
+        self.settings = settings if settings is not None else SimSettings()
+        self._ik_fn: IKSolverFn = IK_SOLVERS.lookup(self.settings.ik_solver)  # type: ignore[assignment]
+        spec = S.build_spec(self.config, self.settings)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
+        self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in S.ARM_JOINTS])
+        self._arm_act = np.array([m.actuator(a).id for a in S.ARM_ACTUATORS])
+        self._grip_act = m.actuator(S.GRIPPER_ACTUATOR).id
+        self._tcp = m.site(S.TCP_SITE).id
+        self._flange = m.site(S.FLANGE_SITE).id
+        self._gripper_base = m.body(S.GRIPPER_BASE).id
+        self.joint_limits = m.jnt_range[[m.joint(j).id for j in S.ARM_JOINTS]].copy()
+        # kp and kd of the position servos (ur5e.xml: biasprm = 0, -kp, -kd).
+        self._kp = -m.actuator_biasprm[self._arm_act, 1]
+        self._kd = -m.actuator_biasprm[self._arm_act, 2]
+        self.cube_names = tuple(c.name for c in self.config.cubes)
+        self._cube_specs = {c.name: c for c in self.config.cubes}
+        self._cube_body = {n: m.body(n).id for n in self.cube_names}
+        self._cube_geom = {n: m.geom(n).id for n in self.cube_names}
+        self._cube_qpos = {n: m.jnt_qposadr[m.joint(n + "_free").id] for n in self.cube_names}
+        self._weld = {n: m.equality(f"attach_{n}").id for n in self.cube_names}
+        self._table = m.geom(S.TABLE).id
+        self._pads_left = {m.geom(g).id for g in S.LEFT_PADS}
+        self._pads_right = {m.geom(g).id for g in S.RIGHT_PADS}
+        self._robot_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith(S.ARM_PREFIX)}
+        geom_body = m.geom_bodyid
+        collidable = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        self._robot_geom = np.array(
+            [
+                bool(collidable[g]) and int(geom_body[g]) in self._robot_bodies
+                for g in range(m.ngeom)
+            ]
+        )
+        self._gripper_geom = np.array(
+            [
+                bool(self._robot_geom[g])
+                and m.body(int(geom_body[g])).name.startswith(S.GRIPPER_PREFIX)
+                for g in range(m.ngeom)
+            ]
+        )
+        self._cube_of_geom = {g: n for n, g in self._cube_geom.items()}
+        self.held: str | None = None
+        self._held_rel: np.ndarray | None = None  # cube pose in the TCP frame (4x4)
+        self._recorder: _Recorder | None = None
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._mink: Any = None
+        self._proxy_cube: str | None = None
+
+        # Base and tool transforms (from the compiled model, not hard-coded).
+        mujoco.mj_kinematics(m, self.data)
+        self._base2world = np.eye(4)
+        self._base2world[:3, 3] = [0.0, 0.0, self.config.table_height]
+        self._flange2tcp = np.linalg.inv(self._site_pose(self._flange)) @ self._site_pose(self._tcp)
+
+        self._build_checker()
+        self._check_reachability()
+        self.home_q = self._solve_home()
+        self._reset_to_home()
+
+    # -- construction helpers ---------------------------------------------------------------
+
+    def _site_pose(self, site: int, data: mujoco.MjData | None = None) -> np.ndarray:
+        d = self.data if data is None else data
+        T = np.eye(4)
+        T[:3, :3] = d.site_xmat[site].reshape(3, 3)
+        T[:3, 3] = d.site_xpos[site]
+        return T
+
+    def _build_checker(self) -> None:
+        m = copy.deepcopy(self.model)
+        robot = self._robot_geom.copy()
+        # The base and the shoulder only turn about the vertical axis at the mount: never checked.
+        for name in (S.ARM_PREFIX + "base", S.ARM_PREFIX + "shoulder_link"):
+            robot &= m.geom_bodyid != m.body(name).id
+        env = np.zeros(m.ngeom, dtype=bool)
+        env[self._table] = True
+        for g in self._cube_geom.values():
+            env[g] = True
+        m.geom_contype[:] = np.where(robot, 1, 0)
+        m.geom_conaffinity[:] = np.where(env, 1, 0)
+        m.geom_margin[:] = np.where(robot, self.settings.sweep_margin, 0.0)
+        m.geom_gap[:] = 0.0
+        self._proxy = m.geom(S.HELD_PROXY).id
+        m.geom_margin[self._proxy] = self.settings.sweep_margin
+        m.geom_sameframe[self._proxy] = 0  # its pose in the body is set at run time
+        self._check_model = m
+        self._check_data = mujoco.MjData(m)
+        self._check_robot = robot
+        self._check_env = env
+
+    def _check_reachability(self) -> None:
+        bad: list[Cell] = []
+        z0 = self.config.table_height
+        for cell in self.config.cells:
+            xy = self.config.cell_centre(cell)
+            tips = np.array(
+                [[xy[0], xy[1], z0 + h] for h in (MIN_TIP_HEIGHT, 0.10, 0.25)], dtype=float
+            )
+            ok = False
+            for yaw in (0.0, np.pi / 4, -np.pi / 4):
+                T06 = np.linalg.inv(self._base2world) @ self.flange_targets(tips, np.full(3, yaw))
+                _, okm = ur5e_ik_all(T06)
+                if okm.all(axis=0).any():
+                    ok = True
+                else:
+                    ok = False
+                    break
+            if not ok:
+                bad.append(cell)
+        if bad:
+            raise SceneError(
+                f"cells {', '.join(map(str, bad))} cannot be reached with a top-down grasp "
+                f"(base at the origin, row 0 at x = {self.config.base_to_grid} m)"
+            )
+
+    def _solve_home(self) -> np.ndarray:
+        """Home joints: of the 8 IK branches for the home TCP, the one with the highest elbow."""
+        tip = self.home_tip()
+        T06 = np.linalg.inv(self._base2world) @ self.flange_targets(tip[None], np.zeros(1))
+        qs_all, ok = ur5e_ik_all(T06)
+        m, d = self._check_model, self._check_data
+        elbow = m.body(S.ARM_PREFIX + "forearm_link").id
+        best, best_z = None, -np.inf
+        for b in np.flatnonzero(ok[0]):
+            d.qpos[self._arm_qpos] = qs_all[0, b]
+            mujoco.mj_kinematics(m, d)
+            if d.xpos[elbow][2] > best_z:
+                best, best_z = qs_all[0, b], float(d.xpos[elbow][2])
+        if best is None:
+            raise SceneError(f"home TCP {tip} is unreachable with a top-down gripper")
+        return np.asarray(best)
+
+    def home_tip(self) -> np.ndarray:
+        """Home/ready TCP position: above the grid's centre, ``home_height`` over the table [m]."""
+        centres = np.array([self.config.cell_centre(c) for c in self.config.cells])
+        xy = centres.mean(axis=0)
+        return np.array([xy[0], xy[1], self.config.table_height + self.settings.home_height])
+
+    def _reset_to_home(self) -> None:
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[self._arm_qpos] = self.home_q
+        d.ctrl[self._arm_act] = self.home_q
+        d.ctrl[self._grip_act] = 0.0
+        mujoco.mj_forward(self.model, d)
+        self._advance(round(0.3 / self.settings.timestep))
+
+    def _mink_solver(self) -> Any:
+        if self._mink is None:
+            import mink
+
+            arm = mujoco.MjSpec.from_file(str(S.ur5e_xml()))
+            grip = mujoco.MjSpec.from_file(str(S.robotiq_2f85_xml()))
+            arm.delete(arm.key("home"))
+            arm.site("attachment_site").attach_body(grip.worldbody.first_body(), "gripper/", "")
+            model = arm.compile()
+            cfg = mink.Configuration(model)
+            task = mink.FrameTask("gripper/pinch", "site", position_cost=1.0, orientation_cost=1.0)
+            limits = [mink.ConfigurationLimit(model)]
+            self._mink = (cfg, task, limits)
+        return self._mink
+
+    # -- geometry ---------------------------------------------------------------------------
+
+    def cell_centre(self, cell: Cell) -> np.ndarray:
+        """World XY of a cell centre, offsets included, shape (2,) [m]."""
+        return self.config.cell_centre(cell)
+
+    @property
+    def cell_square_side(self) -> float:
+        """L̂ + 0.01: side of the square a cube must lie in to occupy a cell [m]."""
+        return self.config.cell_square_side
+
+    @property
+    def table_height(self) -> float:
+        """Height of the table top [m]."""
+        return self.config.table_height
+
+    @property
+    def q(self) -> np.ndarray:
+        """Current arm joints, shape (6,) [rad]."""
+        return np.array(self.data.qpos[self._arm_qpos])
+
+    def tip_position(self) -> np.ndarray:
+        """The TCP (between the pads, where a grasped cube's centre sits), shape (3,) [m]."""
+        return np.array(self.data.site_xpos[self._tcp])
+
+    def flange_targets(self, tips: np.ndarray, yaws: np.ndarray) -> np.ndarray:
+        """Flange poses for top-down TCP targets.
+
+        Args:
+            tips: TCP positions, shape (n, 3) [m].
+            yaws: Rotation of the closing axis from world Y about world Z, shape (n,) [rad].
+
+        Returns:
+            ``flange2world`` transforms, shape (n, 4, 4).
+        """
+        n = len(tips)
+        T = np.zeros((n, 4, 4))
+        T[:, :3, :3] = _rz(np.asarray(yaws, dtype=float)) @ FLANGE_DOWN
+        T[:, 3, 3] = 1.0
+        tcp2flange = np.linalg.inv(self._flange2tcp)
+        # flange = tcp_pose @ inv(flange2tcp); the TCP's rotation equals the flange's times a
+        # constant, so compose in that order.
+        R_tcp = T[:, :3, :3] @ self._flange2tcp[:3, :3]
+        T_tcp = np.zeros((n, 4, 4))
+        T_tcp[:, :3, :3] = R_tcp
+        T_tcp[:, :3, 3] = tips
+        T_tcp[:, 3, 3] = 1.0
+        return T_tcp @ tcp2flange
+
+    # -- observation --------------------------------------------------------------------------
+
+    def observe(self) -> Observation:
+        """Cube poses, TCP, joints and the symbolic state (SPEC §8.5)."""
+        d = self.data
+        cubes: dict[str, CubePose] = {}
+        for name in self.cube_names:
+            b = self._cube_body[name]
+            pos = np.array(d.xpos[b])
+            R = d.xmat[b].reshape(3, 3)
+            yaw = float(fold_yaw(math.atan2(R[1, 0], R[0, 0])))
+            spec = self._cube_specs[name]
+            cubes[name] = CubePose(
+                pos=pos,
+                yaw=yaw,
+                size=spec.size,
+                height=spec.height,
+                corners=footprint(pos[:2], yaw, spec.size),
+                quat=np.array(d.xquat[b]),
+            )
+        occupancy: dict[Cell, str | None] = {c: None for c in self.config.cells}
+        partial: list[tuple[str, Cell]] = []
+        half = self.cell_square_side / 2
+        for name, pose in cubes.items():
+            if name == self.held:
+                continue
+            if pose.pos[2] - pose.height / 2 > self.table_height + 0.005:
+                continue  # lifted or lying on another cube: on no cell
+            for cell in self.config.cells:
+                inside = (np.abs(pose.corners - self.cell_centre(cell)) <= half).all(axis=1)
+                if inside.all():
+                    occupancy[cell] = name
+                elif self._overlaps_square(pose.corners, self.cell_centre(cell), half):
+                    partial.append((name, cell))
+        return Observation(
+            cubes=cubes,
+            tip=self.tip_position(),
+            q=self.q,
+            held=self.held,
+            occupancy=occupancy,
+            partial=tuple(partial),
+        )
+
+    @staticmethod
+    def _overlaps_square(corners: np.ndarray, centre: np.ndarray, half: float) -> bool:
+        sq = footprint(centre, 0.0, 2 * half)
+        axes = [np.array([1.0, 0.0]), np.array([0.0, 1.0])]
+        e = corners[1] - corners[0]
+        e = e / np.linalg.norm(e)
+        axes += [e, np.array([-e[1], e[0]])]
+        for ax in axes:
+            a, b = corners @ ax, sq @ ax
+            if a.max() <= b.min() or b.max() <= a.min():
+                return False
+        return True
+
+    # -- kinematics ---------------------------------------------------------------------------
+
+    def ik(
+        self, tips: np.ndarray, yaws: np.ndarray | float = 0.0, q_start: np.ndarray | None = None
+    ) -> IKResult:
+        """Joint trajectory for a top-down TCP trajectory, on one continuous branch.
+
+        Args:
+            tips: TCP positions, shape (n, 3) [m].
+            yaws: Yaw of the closing axis from world Y, shape (n,) or a scalar [rad].
+            q_start: Configuration the branch must start nearest, shape (6,) [rad]; default the
+                current joints.
+
+        Returns:
+            :class:`IKResult`; on failure ``i_failed`` names the waypoint.
+        """
+        tips = np.asarray(tips, dtype=float)
+        if tips.ndim != 2 or tips.shape[1] != 3 or len(tips) == 0 or not np.isfinite(tips).all():
+            return IKResult(
+                Status.INVALID_INPUT,
+                np.zeros((0, 6)),
+                None,
+                f"tips must be (n, 3) finite, got {tips.shape}",
+            )
+        yaw_arr = np.broadcast_to(np.asarray(yaws, dtype=float), (len(tips),))
+        q0 = self.q if q_start is None else np.asarray(q_start, dtype=float)
+        return self._ik_fn(self, tips, yaw_arr, q0)
+
+    # -- validation ---------------------------------------------------------------------------
+
+    def _set_proxy(self, held: str | None) -> None:
+        m = self._check_model
+        for name, g in self._cube_geom.items():
+            on = self._check_env[g] and name != held
+            m.geom_conaffinity[g] = 1 if on else 0
+        self._proxy_cube = held
+        if held is None:
+            m.geom_contype[self._proxy] = 0
+            return
+        rel = self._held_rel
+        if rel is None or held != self.held:
+            rel = np.eye(4)  # not in the gripper yet: assume it centred at the TCP, aligned
+        spec = self._cube_specs[held]
+        # the proxy lives in the gripper base body; its pose there = base2tcp @ cube2tcp
+        d = self.data
+        base = np.eye(4)
+        base[:3, :3] = d.xmat[self._gripper_base].reshape(3, 3)
+        base[:3, 3] = d.xpos[self._gripper_base]
+        cube2base = np.linalg.inv(base) @ self._site_pose(self._tcp) @ rel
+        m.geom_pos[self._proxy] = cube2base[:3, 3]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, cube2base[:3, :3].flatten())
+        m.geom_quat[self._proxy] = quat
+        m.geom_size[self._proxy] = [spec.size / 2, spec.size / 2, spec.height / 2]
+        m.geom_rbound[self._proxy] = float(np.linalg.norm(m.geom_size[self._proxy]))
+        m.geom_aabb[self._proxy] = np.concatenate([np.zeros(3), m.geom_size[self._proxy]])
+        m.geom_contype[self._proxy] = 1
+
+    def _current_rel(self, cube: str) -> np.ndarray:
+        b = self._cube_body[cube]
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[b].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[b]
+        return np.linalg.inv(self._site_pose(self._tcp)) @ T
+
+    def _contact_pair(self, data: mujoco.MjData, i: int) -> tuple[int, int]:
+        g1, g2 = int(data.contact.geom1[i]), int(data.contact.geom2[i])
+        if self._check_env[g1] and not self._check_env[g2]:
+            g1, g2 = g2, g1
+        return g1, g2
+
+    def _geom_label(self, g: int) -> str:
+        if g == self._proxy:
+            return f"held:{self._proxy_cube}"
+        m = self.model
+        body = int(m.geom_bodyid[g])
+        return m.body(body).name if body else m.geom(g).name
+
+    def _check_config(
+        self,
+        q: np.ndarray,
+        pick_target: str | None,
+        place_cell: Cell | None,
+    ) -> tuple[int, int] | None:
+        m, d = self._check_model, self._check_data
+        d.qpos[self._arm_qpos] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        for i in range(d.ncon):
+            g1, g2 = self._contact_pair(d, i)
+            if pick_target is not None and g2 == self._cube_geom[pick_target]:
+                tip = d.site_xpos[self._tcp]
+                cube = d.xpos[self._cube_body[pick_target]]
+                if np.hypot(*(tip[:2] - cube[:2])) < 0.015:
+                    continue  # closing around the cube to be grasped
+            if place_cell is not None and g1 == self._proxy and g2 == self._table:
+                xy = d.geom_xpos[self._proxy][:2]
+                half = self.cell_square_side / 2 + 0.005
+                if (np.abs(xy - self.cell_centre(place_cell)) <= half).all():
+                    continue  # setting the held cube down in its target cell
+            return g1, g2
+        return None
+
+    def _sweep_samples(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Configurations to check and the waypoint each belongs to (swept-margin sampling).
+
+        A bound on how far any robot point moves between two configurations is
+        Σ_j |Δq_j| r_j with r_j the largest distance of the robot from joint j's axis; the path
+        is sampled so that this bound stays below twice the check margin, interpolating where a
+        single step is longer.
+        """
+        dq = np.abs(np.diff(qs, axis=0))
+        step = dq @ REACH_BOUND  # (n-1,) [m]
+        spacing = 2.0 * self.settings.sweep_margin
+        n_sub = np.maximum(1, np.ceil(step / spacing).astype(int))
+        # Accumulate small steps: keep a waypoint when the motion since the last kept one exceeds
+        # the spacing; subdivide steps that exceed it alone.
+        samples = [qs[0]]
+        owners = [0]
+        acc = 0.0
+        for i in range(1, len(qs)):
+            s = step[i - 1]
+            if n_sub[i - 1] > 1:
+                for k in range(1, n_sub[i - 1] + 1):
+                    samples.append(qs[i - 1] + (qs[i] - qs[i - 1]) * (k / n_sub[i - 1]))
+                    owners.append(i)
+                acc = 0.0
+                continue
+            acc += s
+            if acc >= spacing or i == len(qs) - 1:
+                if acc > spacing and owners[-1] != i - 1:
+                    samples.append(qs[i - 1])
+                    owners.append(i - 1)
+                samples.append(qs[i])
+                owners.append(i)
+                acc = 0.0
+        return np.array(samples), np.array(owners)
+
+    def validate(
+        self,
+        qs: np.ndarray,
+        *,
+        held: str | None = None,
+        pick_target: str | None = None,
+        place_cell: Cell | None = None,
+    ) -> ValidationResult:
+        """Check a joint trajectory for collisions before executing it.
+
+        The arm, the gripper and the held cube are checked against the table and the cubes,
+        with a margin and a swept sampling (:meth:`_sweep_samples`), except the cube to be grasped
+        at the end of a pick (when the TCP is within 15 mm of it in XY) and the table under the
+        target cell at the end of a place.
+
+        Args:
+            qs: Joint trajectory, shape (n, 6) [rad].
+            held: The cube in the gripper (default: the world's held cube).
+            pick_target: The cube a pick movement ends at.
+            place_cell: The cell a place movement ends in.
+
+        Returns:
+            :class:`ValidationResult` with the first colliding waypoint and the body pair.
+        """
+        qs = np.asarray(qs, dtype=float)
+        if qs.ndim != 2 or qs.shape[1] != 6 or len(qs) == 0 or not np.isfinite(qs).all():
+            return ValidationResult(
+                Status.INVALID_INPUT, message=f"qs must be (n, 6), got {qs.shape}"
+            )
+        for name in (held, pick_target):
+            if name is not None and name not in self._cube_geom:
+                raise SimError(f"unknown cube {name!r}; cubes: {', '.join(self.cube_names)}")
+        held = self.held if held is None else held
+        self._sync_checker()
+        self._set_proxy(held)
+        samples, owners = self._sweep_samples(qs)
+        for k in range(len(samples)):
+            hit = self._check_config(samples[k], pick_target, place_cell)
+            if hit is not None:
+                pair = (self._geom_label(hit[0]), self._geom_label(hit[1]))
+                return ValidationResult(
+                    Status.COLLISION,
+                    int(owners[k]),
+                    pair,
+                    f"{pair[0]} hits {pair[1]} at waypoint {int(owners[k])}",
+                    k + 1,
+                )
+        return ValidationResult(Status.SUCCESS, n_checked=len(samples))
+
+    def _sync_checker(self) -> None:
+        self._check_data.qpos[:] = self.data.qpos
+
+    def is_valid(self, q: np.ndarray, held: str | None = None) -> bool:
+        """Single-configuration collision check (for sampling planners).
+
+        Args:
+            q: Arm joints, shape (6,) [rad].
+            held: The cube carried in the gripper (default: the world's held cube).
+        """
+        held = self.held if held is None else held
+        self._sync_checker()
+        self._set_proxy(held)
+        q = np.asarray(q, dtype=float)
+        if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
+            return False
+        return self._check_config(q, None, None) is None
+
+    # -- execution ----------------------------------------------------------------------------
+
+    def _advance(self, n_steps: int, refs: np.ndarray | None = None) -> tuple[int, int] | None:
+        """Step the physics ``n_steps`` times; ``refs`` (k, 6) are arm ctrl targets spread evenly.
+
+        Returns the first unexpected contact (robot vs table/cubes, held cube vs other cubes).
+        """
+        m, d = self.model, self.data
+        per = max(1, round(self.settings.control_dt / self.settings.timestep))
+        done = 0
+        k = 0
+        while done < n_steps:
+            if refs is not None:
+                d.ctrl[self._arm_act] = refs[min(k, len(refs) - 1)]
+            n = min(per, n_steps - done)
+            mujoco.mj_step(m, d, nstep=n)
+            done += n
+            k += 1
+            if self._recorder is not None:
+                self._recorder.maybe_capture(self, d.time)
+            if refs is not None and d.ncon:
+                hit = self._unexpected_contact()
+                if hit is not None:
+                    return hit
+        return None
+
+    def _unexpected_contact(self) -> tuple[int, int] | None:
+        d = self.data
+        geoms = d.contact.geom[: d.ncon]
+        for g1, g2 in geoms:
+            g1, g2 = int(g1), int(g2)
+            r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
+            c1, c2 = self._cube_of_geom.get(g1), self._cube_of_geom.get(g2)
+            if r1 and r2:
+                continue
+            if r1 or r2:
+                other = g2 if r1 else g1
+                robot = g1 if r1 else g2
+                oc = self._cube_of_geom.get(other)
+                if other == self._table or (
+                    oc is not None and oc != self.held and oc != self._pick_target
+                ):
+                    return robot, other
+                continue
+            if c1 is not None and c2 is not None and self.held in (c1, c2):
+                return (g1, g2) if c1 == self.held else (g2, g1)
+        return None
+
+    _pick_target: str | None = None
+
+    def execute(
+        self, qs: np.ndarray, duration: float = 2.0, *, pick_target: str | None = None
+    ) -> ExecutionResult:
+        """Track a validated joint trajectory in the physics, then settle.
+
+        The waypoints are spread evenly over ``duration`` (the DMP's path does not depend on its
+        duration). The servos get ``q_ref + (kd/kp) q̇_ref`` so that their damping does not lag
+        the reference. A collision stops the arm where it is; a held cube that moves relative to
+        the TCP by more than ``slip_tolerance`` is reported as DROPPED.
+
+        Args:
+            qs: Joint trajectory, shape (n, 6) [rad], starting at the current joints.
+            duration: Execution time [s].
+            pick_target: The cube this movement approaches (its contact with the gripper is not
+                a collision).
+
+        Returns:
+            :class:`ExecutionResult`.
+        """
+        t0 = time.perf_counter()
+        sim0 = self.data.time
+        qs = np.asarray(qs, dtype=float)
+        if (
+            qs.ndim != 2
+            or qs.shape[1] != 6
+            or len(qs) < 2
+            or not np.isfinite(qs).all()
+            or duration <= 0
+        ):
+            return ExecutionResult(Status.INVALID_INPUT, 0.0, 0.0, f"qs (n>=2, 6), got {qs.shape}")
+        if np.abs(qs[0] - self.q).max() > START_TOLERANCE:
+            return ExecutionResult(
+                Status.START_MISMATCH,
+                0.0,
+                0.0,
+                f"trajectory starts {np.abs(qs[0] - self.q).max():.3f} rad from the current joints",
+            )
+        st = self.settings
+        n_ctrl = max(2, round(duration / st.control_dt))
+        t_way = np.linspace(0.0, duration, len(qs))
+        t_ctrl = np.linspace(0.0, duration, n_ctrl + 1)[1:]
+        ref = np.stack([np.interp(t_ctrl, t_way, qs[:, j]) for j in range(6)], axis=1)
+        vel = np.gradient(ref, t_ctrl, axis=0)
+        vel[-1] = 0.0
+        ctrl = ref + vel * (self._kd / self._kp)
+        self._pick_target = pick_target
+        hit = self._advance(round(duration / st.timestep), ctrl)
+        self._pick_target = None
+        if hit is not None:
+            self.data.ctrl[self._arm_act] = self.q
+            self._advance(round(st.settle_time / st.timestep))
+            pair = (self._geom_label(hit[0]), self._geom_label(hit[1]))
+            return ExecutionResult(
+                Status.COLLISION,
+                time.perf_counter() - t0,
+                self.data.time - sim0,
+                f"{pair[0]} touched {pair[1]}",
+                pair,
+            )
+        self.data.ctrl[self._arm_act] = qs[-1]
+        self._advance(round(st.settle_time / st.timestep))
+        wall = time.perf_counter() - t0
+        sim = self.data.time - sim0
+        if self.held is not None:
+            slip = self._slip()
+            if slip > st.slip_tolerance or not self._pads_touch(self.held):
+                cube = self.held
+                self.held = None
+                self._held_rel = None
+                return ExecutionResult(
+                    Status.DROPPED, wall, sim, f"{cube} moved {slip * 1000:.1f} mm in the gripper"
+                )
+        err = np.abs(self.q - qs[-1]).max()
+        if err > st.tracking_tolerance:
+            return ExecutionResult(
+                Status.TRACKING_ERROR, wall, sim, f"joint error {err:.3f} rad at the end"
+            )
+        return ExecutionResult(Status.SUCCESS, wall, sim)
+
+    def _slip(self) -> float:
+        if self.held is None or self._held_rel is None:
+            return 0.0
+        return float(np.linalg.norm(self._current_rel(self.held)[:3, 3] - self._held_rel[:3, 3]))
+
+    def _pad_contacts(self) -> tuple[set[str], set[str]]:
+        d = self.data
+        left: set[str] = set()
+        right: set[str] = set()
+        for g1, g2 in d.contact.geom[: d.ncon]:
+            g1, g2 = int(g1), int(g2)
+            for a, b in ((g1, g2), (g2, g1)):
+                cube = self._cube_of_geom.get(b)
+                if cube is None:
+                    continue
+                if a in self._pads_left:
+                    left.add(cube)
+                elif a in self._pads_right:
+                    right.add(cube)
+        return left, right
+
+    def _pads_touch(self, cube: str) -> bool:
+        left, right = self._pad_contacts()
+        return cube in left and cube in right
+
+    def grasp(self) -> GraspResult:
+        """Close the gripper and detect the grasped cube by contacts on both pads."""
+        st = self.settings
+        self.data.ctrl[self._grip_act] = GRIPPER_CLOSED_CTRL
+        self.data.ctrl[self._arm_act] = self.q
+        self._advance(round(st.close_time / st.timestep))
+        left, right = self._pad_contacts()
+        both = sorted(left & right)
+        if len(both) != 1:
+            what = "no cube" if not both else "several cubes: " + ", ".join(both)
+            return GraspResult(Status.GRASP_FAILED, None, f"both pads touch {what}")
+        cube = both[0]
+        self.held = cube
+        self._held_rel = self._current_rel(cube)
+        if st.grasp_mode == "attach":
+            self._activate_weld(cube)
+        return GraspResult(Status.SUCCESS, cube)
+
+    def _activate_weld(self, cube: str) -> None:
+        m, d = self.model, self.data
+        eq = self._weld[cube]
+        base = np.eye(4)
+        base[:3, :3] = d.xmat[self._gripper_base].reshape(3, 3)
+        base[:3, 3] = d.xpos[self._gripper_base]
+        b = self._cube_body[cube]
+        cube_T = np.eye(4)
+        cube_T[:3, :3] = d.xmat[b].reshape(3, 3)
+        cube_T[:3, 3] = d.xpos[b]
+        rel = np.linalg.inv(base) @ cube_T  # cube in the gripper base frame
+        # weld eq_data: anchor (3), relpos (3), relquat (4), torquescale (1); body2 in body1
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = rel[:3, 3]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rel[:3, :3].flatten())
+        m.eq_data[eq, 6:10] = quat
+        m.eq_data[eq, 10] = 1.0
+        d.eq_active[eq] = 1
+
+    def release(self) -> GraspResult:
+        """Open the gripper and settle; report a cube that still sticks to the pads."""
+        st = self.settings
+        cube = self.held
+        if cube is not None:
+            self.data.eq_active[self._weld[cube]] = 0
+        self.data.ctrl[self._grip_act] = 0.0
+        self.data.ctrl[self._arm_act] = self.q
+        self._advance(round((st.open_time + st.settle_time) / st.timestep))
+        self.held = None
+        self._held_rel = None
+        if cube is not None and self._pads_touch(cube):
+            self.held = cube
+            self._held_rel = self._current_rel(cube)
+            return GraspResult(Status.STUCK, cube, f"{cube} still touches both pads")
+        return GraspResult(Status.SUCCESS, cube)
+
+    # -- state --------------------------------------------------------------------------------
+
+    def snapshot(self) -> Snapshot:
+        """The full physics state and the grasp bookkeeping."""
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.zeros(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, state, spec)
+        return Snapshot(
+            state=state,
+            ctrl=np.array(d.ctrl),
+            held=self.held,
+            held_rel=None if self._held_rel is None else self._held_rel.copy(),
+            eq_active=np.array(d.eq_active),
+            eq_data=np.array(m.eq_data),
+        )
+
+    def restore(self, snapshot: Snapshot) -> None:
+        """Return to a :meth:`snapshot`."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, snapshot.state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        d.ctrl[:] = snapshot.ctrl
+        m.eq_data[:] = snapshot.eq_data
+        d.eq_active[:] = snapshot.eq_active
+        self.held = snapshot.held
+        self._held_rel = None if snapshot.held_rel is None else snapshot.held_rel.copy()
+        mujoco.mj_forward(m, d)
+
+    # -- rendering ----------------------------------------------------------------------------
+
+    def _renderer(self, width: int, height: int) -> mujoco.Renderer:
+        key = (width, height)
+        if key not in self._renderers:
+            self._renderers[key] = mujoco.Renderer(self.model, height=height, width=width)
+        return self._renderers[key]
+
+    def render_array(
+        self, camera: str = "overview", width: int = 640, height: int = 480
+    ) -> np.ndarray:
+        """Render the current state, shape (height, width, 3) uint8."""
+        names = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if camera not in names:
+            raise SimError(f"unknown camera {camera!r}; cameras: {', '.join(names)}")
+        r = self._renderer(width, height)
+        r.update_scene(self.data, camera=camera)
+        return np.asarray(r.render())
+
+    def render(
+        self, path_png: str | Path, camera: str = "overview", width: int = 640, height: int = 480
+    ) -> Path:
+        """Render the current state to a PNG file (written atomically)."""
+        from dmptamp.sim.render import write_png
+
+        return write_png(Path(path_png), self.render_array(camera, width, height))
+
+    @contextlib.contextmanager
+    def record(
+        self,
+        path_mp4: str | Path,
+        camera: str = "overview",
+        fps: int = 30,
+        width: int = 480,
+        height: int = 360,
+    ) -> Iterator[_Recorder]:
+        """Record every simulated step inside the ``with`` block to an MP4 (simulated time)."""
+        rec = _Recorder(camera, fps, width, height)
+        self._recorder = rec
+        try:
+            yield rec
+        finally:
+            self._recorder = None
+            from dmptamp.sim.render import write_mp4
+
+            if rec.frames:
+                write_mp4(Path(path_mp4), rec.frames, fps)
+            else:
+                log.warning("no frames recorded for %s", path_mp4)
+
+
+@dataclass
+class _Recorder:
+    camera: str
+    fps: int
+    width: int
+    height: int
+    frames: list[np.ndarray] = field(default_factory=list)
+    next_t: float = -1.0
+
+    def maybe_capture(self, world: World, t: float) -> None:
+        if t + 1e-9 >= self.next_t:
+            self.frames.append(world.render_array(self.camera, self.width, self.height))
+            self.next_t = t + 1.0 / self.fps
+
+
+# Largest distance of any robot point (held cube included) from each joint axis [m]: the UR5e's
+# link lengths plus the gripper and a held cube (0.425 + 0.392 + 0.13 + 0.26 for the shoulder).
+REACH_BOUND = np.array([1.2, 1.2, 0.8, 0.45, 0.35, 0.12])
+MIN_TIP_HEIGHT = 0.01  # lowest TCP height above the table the reachability check asks for [m]
