@@ -4,8 +4,9 @@ Prints medians of the whole planner call (model, parsing, grounding, search, val
 the search alone as each engine reports it, for
 
 1. 3x3 grid, 8 cubes, random SPEC §2 tasks: every engine x mode (the target: whole call <= 50 ms);
-2. the in-process engine's searches (eager GBFS vs lazy GBFS with preferred operators, both hFF):
-   time, evaluations and excess length over the optimum;
+2. the in-process engine's satisficing searches: eager GBFS and lazy GBFS with preferred
+   operators on pyperplan's hFF, and lazy GBFS on the bitmask form with the vectorised hFF
+   (dmptamp.symbolic.strips, the default): time, evaluations, excess length over the optimum;
 3. growth with optimal plan length 3..12 (3x3, 8 cubes), satisficing and optimal;
 4. larger worlds: 4x4 with 15 cubes and 5x5 with 24 cubes (one free cell).
 
@@ -72,12 +73,12 @@ def main() -> None:
     print(f"ratio fast-downward / pyperplan (satisficing, whole call): {ratio:.1f}x")
 
     print("\n== 2. in-process searches (hFF), same tasks")
-    for search in ("gbfs", "lazy-gbfs"):
+    for search in ("gbfs", "lazy-gbfs", "lazy-gbfs-ff"):
         planner.SATISFICING_SEARCH = search
         r = run(tasks, "satisficing", "pyperplan")
-        print(f"{search:<10} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
+        print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
               f"evaluations {r['evals']:5.0f}  excess length {r['excess']:.2f}")  # fmt: skip
-    planner.SATISFICING_SEARCH = "lazy-gbfs"
+    planner.SATISFICING_SEARCH = "lazy-gbfs-ff"
 
     print("\n== 3. growth with optimal plan length (3x3, 8 cubes), median of whole call [ms]")
     per = 3 if quick else 5
@@ -92,8 +93,8 @@ def main() -> None:
               f"{fs['whole'] * 1e3:9.1f}{fo['whole'] * 1e3:9.1f}")  # fmt: skip
 
     print("\n== 4. larger worlds (satisficing), median whole call and search [s]")
-    for rows_, cols, cubes in ((4, 4, 15), (5, 5, 24)):
-        ts = [random_task(rng, rows_, cols, cubes) for _ in range(2 if quick else 3)]
+    for rows_, cols, cubes in ((4, 4, 15), (5, 5, 24), (6, 6, 35)):
+        ts = [random_task(rng, rows_, cols, cubes) for _ in range(1 if quick or cubes > 30 else 3)]
         for engine in ("pyperplan", "fast-downward"):
             r = run(ts, "satisficing", engine)
             opt = np.mean([optimal_plan_length(t) for t in ts])

@@ -2,9 +2,10 @@
 
 Engines (registry :data:`ENGINES`):
 
-* ``pyperplan`` — in-process: pyperplan's PDDL parser, grounder and heuristics, searched by
-  :func:`dmptamp.symbolic.search.best_first_search` (GBFS + hFF when satisficing, A* + LM-cut when
-  optimal). No process start, so small problems plan in milliseconds.
+* ``pyperplan`` — in-process: pyperplan's PDDL parser and grounder; satisficing: lazy GBFS with
+  hFF and preferred operators on a bitmask STRIPS form (:mod:`dmptamp.symbolic.strips`);
+  optimal: A* with pyperplan's LM-cut (:mod:`dmptamp.symbolic.search`). No process start, so
+  thesis-size problems plan in milliseconds.
 * ``fast-downward`` — Fast Downward (Helmert, JAIR 2006) through unified-planning
   (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
   (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
@@ -32,6 +33,7 @@ from typing import Any, Literal
 from dmptamp.errors import InputError, Registry, SymbolicError
 from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_pddl
 from dmptamp.symbolic.search import SearchOutcome, best_first_search
+from dmptamp.symbolic.strips import StripsTask, lazy_gbfs_ff
 from dmptamp.symbolic.task import PickPlace, Task
 from dmptamp.symbolic.validate import PlanValidationError, validate_plan
 
@@ -42,11 +44,13 @@ MODES = ("satisficing", "optimal")
 
 #: ``auto`` uses ``pyperplan`` while the grounded action count (cells² x cubes for the cube world)
 #: stays at or below this, else ``fast-downward`` (benchmarks/bench_plan.py).
-AUTO_MAX_GROUND_ACTIONS = {"satisficing": 2000, "optimal": 300}
+AUTO_MAX_GROUND_ACTIONS = {"satisficing": 50_000, "optimal": 300}
 
 
-#: search of the in-process engine in satisficing mode (benchmarks/bench_plan.py compares them).
-SATISFICING_SEARCH = "lazy-gbfs"
+#: search of the in-process engine in satisficing mode (benchmarks/bench_plan.py compares them):
+#: ``lazy-gbfs-ff`` (dmptamp.symbolic.strips: bitmask states, vectorised hFF), or ``lazy-gbfs`` /
+#: ``gbfs`` (dmptamp.symbolic.search with pyperplan's hFF).
+SATISFICING_SEARCH = "lazy-gbfs-ff"
 
 
 class PddlError(SymbolicError, InputError):
@@ -163,20 +167,28 @@ def _run_pyperplan(problem: Any, mode: str, deadline: float | None) -> _Outcome:
     except Exception as exc:
         return _Outcome(PlanStatus.ERROR, (), None, f"pyperplan grounding failed: {exc}", {})
     ground_s = time.perf_counter() - t0
+    if deadline is not None and time.perf_counter() > deadline:
+        return _Outcome(
+            PlanStatus.TIMEOUT, (), None, f"timed out while grounding ({ground_s:.3f} s)", {}
+        )
     if task.goals <= task.initial_state:
         stats = {"ground_actions": len(task.operators), "expanded": 0, "evaluated": 0}
         return _Outcome(PlanStatus.SOLVED, (), 0.0, "the start satisfies the goal", stats)
     if mode == "optimal":
-        heuristic, algorithm = LmCutHeuristic(task), "astar"
+        algorithm = "astar+lmcut"
+        res = best_first_search(task, LmCutHeuristic(task), "astar", deadline)
+    elif SATISFICING_SEARCH == "lazy-gbfs-ff":
+        algorithm = "lazy-gbfs+ff"
+        res = lazy_gbfs_ff(StripsTask.from_pyperplan(task), deadline)
     else:
-        heuristic, algorithm = hFFHeuristic(task), SATISFICING_SEARCH
-    res = best_first_search(task, heuristic, algorithm, deadline)
+        algorithm = f"{SATISFICING_SEARCH}+pyperplan-hff"
+        res = best_first_search(task, hFFHeuristic(task), SATISFICING_SEARCH, deadline)
     stats = {
         "ground_actions": len(task.operators),
         "expanded": res.expanded,
         "evaluated": res.evaluated,
     }
-    how = f"{algorithm}+{'lmcut' if mode == 'optimal' else 'hff'}, grounding {ground_s:.4f} s"
+    how = f"{algorithm}, grounding {ground_s:.4f} s"
     if res.outcome is SearchOutcome.SOLVED:
         steps = tuple(_split_step(op) for op in res.operators)
         return _Outcome(PlanStatus.SOLVED, steps, res.search_s, how, stats)

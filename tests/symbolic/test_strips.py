@@ -1,0 +1,78 @@
+"""The bitmask STRIPS form and its FF heuristic: agreement with pyperplan, generality."""
+
+import numpy as np
+import pytest
+from pyperplan.grounding import ground
+
+from dmptamp.symbolic import PlanStatus, plan_pddl, random_task
+from dmptamp.symbolic.pddl import DOMAIN_PDDL, problem_pddl
+from dmptamp.symbolic.planner import _pyperplan_parse
+from dmptamp.symbolic.search import SearchOutcome
+from dmptamp.symbolic.strips import FFHeuristic, StripsTask, lazy_gbfs_ff
+
+BLOCKS_DOMAIN = """
+(define (domain blocks)
+  (:requirements :strips :typing)
+  (:types block)
+  (:predicates (on ?x - block ?y - block) (ontable ?x - block) (clear ?x - block)
+               (handempty) (holding ?x - block))
+  (:action pick-up :parameters (?x - block)
+    :precondition (and (clear ?x) (ontable ?x) (handempty))
+    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
+  (:action put-down :parameters (?x - block)
+    :precondition (holding ?x)
+    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
+  (:action stack :parameters (?x - block ?y - block)
+    :precondition (and (holding ?x) (clear ?y))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
+  (:action unstack :parameters (?x - block ?y - block)
+    :precondition (and (on ?x ?y) (clear ?x) (handempty))
+    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))
+"""
+
+BLOCKS_PROBLEM = """
+(define (problem tower4) (:domain blocks)
+  (:objects a b c d - block)
+  (:init (clear a) (clear b) (clear c) (clear d) (ontable a) (ontable b) (ontable c)
+         (ontable d) (handempty))
+  (:goal (and (on d c) (on c b) (on b a))))
+"""
+
+
+def _strips(seed: int) -> tuple[StripsTask, object]:
+    task = random_task(np.random.default_rng(seed))
+    grounded = ground(_pyperplan_parse(DOMAIN_PDDL, problem_pddl(task)))
+    return StripsTask.from_pyperplan(grounded), grounded
+
+
+def test_applicable_operators_match_pyperplan() -> None:
+    st, grounded = _strips(1)
+    _, _, applicable = FFHeuristic(st)(st.init)
+    names = {st.op_names[i] for i in applicable}
+    expected = {op.name for op, _ in grounded.get_successor_states(grounded.initial_state)}
+    assert names == expected and names
+
+
+def test_ff_is_zero_exactly_at_goal_states() -> None:
+    st, _ = _strips(2)
+    h_ff = FFHeuristic(st)
+    h, preferred, _ = h_ff(st.init)
+    assert 0 < h < float("inf") and preferred
+    res = lazy_gbfs_ff(st)
+    assert res.outcome is SearchOutcome.SOLVED
+    state = st.init
+    index = {n: i for i, n in enumerate(st.op_names)}
+    for name in res.operators:
+        o = index[name]
+        assert st.pre_mask[o] & state == st.pre_mask[o]
+        state = (state & ~st.del_mask[o]) | st.add_mask[o]
+    assert state & st.goal == st.goal and h_ff(state)[0] == 0
+
+
+@pytest.mark.parametrize("mode", ["satisficing", "optimal"])
+def test_in_process_engine_is_a_general_strips_planner(mode: str) -> None:
+    res = plan_pddl(BLOCKS_DOMAIN, BLOCKS_PROBLEM, mode=mode, engine="pyperplan")
+    assert res.status is PlanStatus.SOLVED  # validated by unified-planning's PlanValidator
+    assert len(res.steps) >= 6
+    if mode == "optimal":
+        assert len(res.steps) == 6
