@@ -288,7 +288,7 @@ class DmpTampSolver:
         if qs is None:
             return record, yaw_now
         with timer("execute"):
-            res = world.execute(qs, duration=self.config.executive.move_duration)
+            res = world.execute(qs, duration=self.config.executive.move_duration, pick_target=cube)
             grasp = world.grasp() if res.status.value == "success" else None
         if grasp is None:
             record.status, record.message = res.status.value, res.message
@@ -421,7 +421,6 @@ class DmpTampSolver:
             )
         plan: tuple[PickPlace, ...] = tuple(result.actions)
         state: dict[str, Cell] = dict(task.start)
-        yaw_now = 0.0
         i_action = 0
         queue = list(plan)
         while queue:
@@ -434,6 +433,7 @@ class DmpTampSolver:
             for i_attempt in range(ex.max_attempts):
                 with timer("observe"):
                     obs = world.observe()
+                    yaw_now = world.tip_yaw()
                 attempt: dict[str, Any] = {"attempt": i_attempt + 1}
                 if obs.held != action.cube:
                     if obs.held is not None:
@@ -448,6 +448,7 @@ class DmpTampSolver:
                         continue
                     with timer("observe"):
                         obs = world.observe()
+                        yaw_now = world.tip_yaw()
                 place, yaw_now = self._place(
                     world, obs, action.cube, action.to_cell, yaw_now, timer, rng
                 )

@@ -1,0 +1,85 @@
+"""The executive end to end in MuJoCo: plan, encode, policy, DMP, IK, validate, execute, check."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dmptamp.bench.experiments import TaskSpec, Variation, make_tasks, run_specs, scene_config
+from dmptamp.symbolic import PickPlace, Task
+from dmptamp.tamp import DmpTampSolver, SolveStatus
+from dmptamp.tamp.config import EncoderConfig, ExecutiveConfig, TampConfig
+from dmptamp.tamp.executive import ONLINE_STAGES, STAGES, grasp_yaw, min_jerk_line
+
+FAST = TampConfig(executive=ExecutiveConfig(move_duration=1.0))
+
+
+def test_min_jerk_line_and_grasp_yaw() -> None:
+    ys = min_jerk_line(np.zeros(3), np.array([0.0, 0.0, -0.1]), 50)
+    assert ys.shape == (50, 3) and np.allclose(ys[-1], [0, 0, -0.1])
+    assert np.all(np.diff(ys[:, 2]) <= 1e-15)
+    for yaw in np.linspace(-4, 4, 33):
+        g = grasp_yaw(float(yaw))
+        assert -np.pi / 4 - 1e-12 <= g < np.pi / 4
+        k = (yaw - g) / (np.pi / 2)
+        assert abs(k - round(k)) < 1e-9
+
+
+def test_three_standard_tasks_succeed_at_the_first_attempt(policy: Any) -> None:
+    solver = DmpTampSolver(policy, config=FAST)
+    result = run_specs("standard", make_tasks("standard", 3, seed=0), solver).to_dict()
+    s = result["summary"]
+    assert s["tasks_succeeded"] == 3, [t["message"] for t in result["tasks"]]
+    assert s["first_attempt_success"] == s["actions"] == s["succeeded"]
+    assert s["actions"] == sum(t["plan_length"] for t in result["tasks"])
+    assert s["pick"] + s["straight_moves"] >= s["actions"]
+    assert s["place_free"] + s["place_obstacle"] == s["actions"]
+    lo, hi = policy.rc_range
+    for task in result["tasks"]:
+        assert task["task_planning_s"] > 0 and task["online_compute_s"] > 0
+        online = sum(a["online_s"] for a in task["actions"])
+        assert online <= task["online_compute_s"] + 1e-9
+        for action in task["actions"]:
+            assert set(action["stages_s"]) == set(STAGES)
+            assert action["online_s"] == pytest.approx(
+                sum(action["stages_s"][k] for k in ONLINE_STAGES)
+            )
+            assert action["stages_s"]["execute"] > 0
+            for move in (action["pick"], action["place"]):
+                if move["inputs"] is not None:
+                    rc, rl = move["inputs"]
+                    assert lo - 1e-9 <= rc <= hi + 1e-9
+                    assert rl in policy.trained_rl
+
+
+def test_a_corridor_that_misses_the_obstacle_is_caught_by_validation(policy: Any) -> None:
+    # A corridor too narrow to see anything: every place is encoded as free (r_c = 0.1) though
+    # a row of cubes lies in the way. Validation must catch the low arch and pick a higher or
+    # steeper shape before anything moves; the cube still ends in its cell.
+    task = Task(
+        3,
+        3,
+        start={"cube1": (0, 0), "cube2": (1, 0), "cube3": (1, 1)},
+        goal={"cube1": (2, 0)},
+        name="over-row",
+    )
+    blind = TampConfig(
+        encoder=EncoderConfig(corridor_half_width=1e-6, free_rl="random"),
+        executive=ExecutiveConfig(move_duration=1.0),
+    )
+    rng = np.random.default_rng(5)
+    spec = TaskSpec(task, Variation(cube_height=0.08), (0, 0))
+    from dmptamp.sim import World
+
+    world = World(scene_config(spec))
+    result = DmpTampSolver(policy, config=blind).solve(task, world, rng)
+    assert result.status is SolveStatus.SUCCESS, result.message
+    assert result.plan == (PickPlace("cube1", (0, 0), (2, 0)),)
+    place = result.actions[0]["place"]
+    assert place["kind"] == "place_free"
+    assert place["shape_fallback"], place["shapes_tried"]
+    assert place["shapes_tried"][0]["status"] != "success"
+    assert result.counters["shape_fallbacks"] >= 1
+    assert world.observe().occupancy[(2, 0)] == "cube1"
