@@ -1,0 +1,161 @@
+"""``dmptamp train``: the PI² shape library and the shape policy, written atomically into --out.
+
+Writes ``policy.npz`` + ``policy.json`` (the artifact), ``dataset.npz`` (every sample with its run
+and update index), ``train.json`` (seconds per stage, updates per run, the quality-bar figures) and
+``shapes.png`` (per r_L: PI² trajectories beside the policy's reproductions).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dmptamp.errors import ShapeError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``dmptamp train``."""
+    parser.add_argument("--out", type=Path, default=Path("out/train"), help="output dir")
+    parser.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
+    parser.add_argument(
+        "--formulation",
+        default=None,
+        help="DMP formulation: thesis (default) or ijspeert (overrides dmp.formulation)",
+    )
+    parser.add_argument("--config", type=Path, default=None, help="TOML file of TrainConfig")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config value, e.g. pi2.sigma=0.05",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-plot", action="store_true", help="do not draw shapes.png")
+
+
+def train_config(args: argparse.Namespace) -> Any:
+    """The TrainConfig from --config, --set and --formulation."""
+    from dmptamp.config import load_config
+    from dmptamp.policy import TrainConfig
+
+    overrides = list(args.overrides)
+    if args.formulation is not None:
+        overrides.append(f"dmp.formulation={args.formulation}")
+    return load_config(TrainConfig, args.config, overrides)
+
+
+def plot_shapes(result: Any, path: Path) -> None:
+    """Per r_L: PI² trajectories (solid) beside the policy's reproductions (dashed) at equal r_c.
+
+    Drawn on the demonstration geometry (0.15 m along X); dots mark the two checkpoints.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dmptamp.shapes import checkpoint_fractions
+
+    policy = result.policy
+    ds = result.library.dataset
+    dmp = policy.dmp
+    length = policy.dmp_config.demo_length
+    start, goal = np.zeros(3), np.array([length, 0.0, 0.0])
+    levels = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
+    rls = list(policy.trained_rl)
+    n_cols = 5
+    n_rows = int(np.ceil(len(rls) / n_cols))
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.2 * n_cols, 2.6 * n_rows), squeeze=False)
+    colours = plt.get_cmap("viridis")(np.linspace(0.1, 0.9, levels.size))
+    for ax, (i_run, rl) in zip(axes.flat, enumerate(rls), strict=False):
+        mask = ds.run == i_run
+        rcs, weights = ds.rc[mask], ds.weights[mask]
+        for level, colour in zip(levels, colours, strict=True):
+            k = int(np.argmin(np.abs(rcs - level)))
+            ys = dmp.rollout(start, goal, policy.full_weights(weights[k])).ys
+            ax.plot(ys[:, 0], ys[:, 2], color=colour, lw=1.4)
+            rc = float(np.clip(rcs[k], *policy.rc_range))
+            yp = dmp.rollout(start, goal, policy.full_weights(policy.predict(rc, rl))).ys
+            ax.plot(yp[:, 0], yp[:, 2], color=colour, lw=1.0, ls="--")
+        for frac in checkpoint_fractions(rl):
+            ax.axvline(frac * length, color="0.8", lw=0.6, zorder=0)
+        ax.set_title(f"r_L = {rl:g}  ({int(mask.sum())} updates)", fontsize=9)
+        ax.set_xlim(-0.01, length + 0.01)
+        ax.set_ylim(-0.01, 0.19)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(rls) :]:
+        ax.axis("off")
+    fig.suptitle(
+        f"{policy.formulation}: PI² samples (solid) and policy (dashed) at r_c = "
+        + ", ".join(f"{v:g}" for v in levels)
+        + "  [x, z in m]",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train, write the artifacts atomically and print a short summary."""
+    from tqdm import tqdm
+
+    from dmptamp.io import atomic_directory
+    from dmptamp.policy import train, write_training
+
+    config = train_config(args)
+    rls = config.library.rl_values
+    bar = tqdm(
+        total=len(rls), desc="PI² runs", unit="run", file=sys.stderr, disable=args.no_progress
+    )
+    state = {"run": -1}
+
+    def progress(stage: str, i_run: int, update: int, rc: float) -> None:
+        if stage == "pi2":
+            if i_run != state["run"]:
+                if state["run"] >= 0:
+                    bar.update(1)
+                state["run"] = i_run
+            if update % 100 == 0:
+                bar.set_postfix_str(
+                    f"r_L={rls[i_run]:g} update {update} r_c={rc:.2f}", refresh=False
+                )
+        elif stage == "policy":
+            bar.update(len(rls) - bar.n)
+            bar.set_postfix_str("fitting the network")
+
+    try:
+        result = train(config, seed=args.seed, progress=progress)
+    finally:
+        bar.close()
+    with atomic_directory(args.out) as staging:
+        write_training(result, staging)
+        if not args.no_plot:
+            plot_shapes(result, staging / "shapes.png")
+    s = result.seconds
+    q, qn = result.quality, result.quality_network
+    print(
+        f"trained {config.dmp.formulation} policy in {s['total']:.2f} s "
+        f"(demonstration {s['demonstration']:.3f} s, PI² {s['pi2']:.2f} s, "
+        f"policy {s['policy']:.2f} s) -> {args.out}"
+    )
+    print("updates per run: " + ", ".join(str(r.n_updates) for r in result.library.runs))
+    print(
+        f"held-out check ({q.n_checked} pairs): max |r_c error| {q.max_rc_error:.4f}, "
+        f"max d_g {q.max_goal_error:.4%} -> {'PASS' if q.passed else 'FAIL'}; "
+        f"network alone: {qn.max_rc_error:.4f}, {qn.max_goal_error:.4%}"
+    )
+    not_converged = [r.rl for r in result.library.runs if r.status.value != "converged"]
+    if not_converged:
+        raise ShapeError(
+            f"PI² did not converge for r_L = {not_converged} within pi2.max_updates; "
+            "artifacts were written, but the shape library is incomplete"
+        )
+    return 0

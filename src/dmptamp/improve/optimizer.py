@@ -1,0 +1,103 @@
+"""A generic episodic optimiser over parameter vectors with an ask/tell interface.
+
+Gaussian exploration around the current mean, a cost-to-weight rule (:mod:`weighting`),
+weighted-mean update and optional covariance decay: episodic PI² in the form used by the thesis
+(SPEC §6; Stulp & Sigaud, "Path Integral Policy Improvement with Covariance Matrix Adaptation",
+ICML 2012, the PI^BB variant without covariance adaptation). It knows nothing about DMPs.
+
+Several independent problems can be optimised in lock-step: the mean may carry leading batch
+axes, shape (..., n_params); every batch element has its own samples and costs. This is how the
+ten shape-library runs share one set of numpy calls.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dmptamp.errors import ImproveError
+from dmptamp.improve.weighting import get_weighting
+
+
+class EpisodicOptimizer:
+    """Ask/tell episodic optimiser with isotropic Gaussian exploration.
+
+    Args:
+        mean: Initial mean θ, shape (..., n_params).
+        sigma: Initial exploration standard deviation (scalar or broadcastable to ``mean``).
+        n_samples: Samples K per update.
+        eliteness: h of the weighting rule.
+        weighting: Registered weighting-rule name.
+        covariance_decay: σ² is multiplied by this after every update (1.0 = none).
+    """
+
+    def __init__(
+        self,
+        mean: np.ndarray,
+        sigma: float | np.ndarray,
+        n_samples: int = 10,
+        eliteness: float = 10.0,
+        weighting: str = "pi2",
+        covariance_decay: float = 1.0,
+    ) -> None:
+        self.mean = np.array(mean, dtype=float)
+        if self.mean.ndim < 1:
+            raise ImproveError("mean must have shape (..., n_params)")
+        sigma_arr = np.broadcast_to(np.asarray(sigma, dtype=float), self.mean.shape).copy()
+        if not np.all(sigma_arr > 0):
+            raise ImproveError(f"sigma must be > 0, got {sigma}")
+        if n_samples < 2:
+            raise ImproveError(f"n_samples must be >= 2, got {n_samples}")
+        if not 0 < covariance_decay <= 1:
+            raise ImproveError(f"covariance_decay must be in (0, 1], got {covariance_decay}")
+        self.sigma = sigma_arr
+        self.n_samples = n_samples
+        self.eliteness = float(eliteness)
+        self.rule = get_weighting(weighting)
+        self.covariance_decay = float(covariance_decay)
+        self.n_updates = 0
+
+    def ask(self, rng: np.random.Generator) -> np.ndarray:
+        """Draw θ_k = θ + ε_k, ε ~ N(0, σ² I).
+
+        Args:
+            rng: Random generator.
+
+        Returns:
+            Samples, shape (..., n_samples, n_params).
+        """
+        shape = (*self.mean.shape[:-1], self.n_samples, self.mean.shape[-1])
+        eps = rng.standard_normal(shape) * self.sigma[..., None, :]
+        out: np.ndarray = self.mean[..., None, :] + eps
+        return out
+
+    def weights(self, costs: np.ndarray) -> np.ndarray:
+        """Sample weights for ``costs`` (..., n_samples) under the configured rule."""
+        return self.rule(np.asarray(costs, float), self.eliteness)
+
+    def tell(
+        self, samples: np.ndarray, costs: np.ndarray, active: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Update the mean to Σ_k W_k θ_k (and decay σ²).
+
+        Args:
+            samples: The samples of :meth:`ask`, shape (..., n_samples, n_params).
+            costs: Their costs, shape (..., n_samples).
+            active: Optional boolean mask over the batch axes; inactive problems keep their mean.
+
+        Returns:
+            The new mean, shape (..., n_params).
+        """
+        if samples.shape[:-1] != costs.shape:
+            raise ImproveError(f"costs shape {costs.shape} does not match samples {samples.shape}")
+        w = self.weights(costs)
+        new = np.einsum("...k,...kp->...p", w, samples)
+        decayed = self.sigma * np.sqrt(self.covariance_decay)
+        if active is None:
+            self.mean = new
+            self.sigma = decayed
+        else:
+            mask = np.asarray(active, bool)[..., None]
+            self.mean = np.where(mask, new, self.mean)
+            self.sigma = np.where(mask, decayed, self.sigma)
+        self.n_updates += 1
+        return self.mean

@@ -1,0 +1,148 @@
+"""A one-hidden-layer regression network: fit with scikit-learn, predict with plain numpy.
+
+As the thesis's MATLAB fitnet: inputs and outputs min-max scaled to [−1, 1], one hidden layer,
+linear outputs, mean-squared error. scikit-learn's ``MLPRegressor`` is imported inside
+:func:`fit_network` only, so prediction never imports it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmptamp.errors import PolicyError
+
+_ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "tanh": np.tanh,
+    "relu": lambda a: np.maximum(a, 0.0),
+    "logistic": lambda a: 1.0 / (1.0 + np.exp(-a)),
+    "identity": lambda a: a,
+}
+
+
+@dataclass(frozen=True)
+class NetworkWeights:
+    """Exported network: y = unscale(W2ᵀ act(W1ᵀ scale(x) + b1) + b2).
+
+    Attributes:
+        w1: Input → hidden, shape (n_in, n_hidden).
+        b1: Hidden biases, shape (n_hidden,).
+        w2: Hidden → output, shape (n_hidden, n_out).
+        b2: Output biases, shape (n_out,).
+        x_min, x_max: Input scaling range, shape (n_in,).
+        y_min, y_max: Output scaling range, shape (n_out,).
+        activation: Hidden activation name.
+    """
+
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+    x_min: np.ndarray
+    x_max: np.ndarray
+    y_min: np.ndarray
+    y_max: np.ndarray
+    activation: str
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Outputs for inputs ``x`` of shape (..., n_in) → (..., n_out)."""
+        xs = 2.0 * (x - self.x_min) / (self.x_max - self.x_min) - 1.0
+        hidden = _ACTIVATIONS[self.activation](xs @ self.w1 + self.b1)
+        ys = hidden @ self.w2 + self.b2
+        out: np.ndarray = (ys + 1.0) * 0.5 * (self.y_max - self.y_min) + self.y_min
+        return out
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Arrays for an NPZ file (the activation goes into the JSON side)."""
+        return {
+            "w1": self.w1,
+            "b1": self.b1,
+            "w2": self.w2,
+            "b2": self.b2,
+            "x_min": self.x_min,
+            "x_max": self.x_max,
+            "y_min": self.y_min,
+            "y_max": self.y_max,
+        }
+
+
+def _span(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    # A constant column would divide by zero; widen it symmetrically (its scaled value is 0).
+    flat = hi - lo < 1e-12
+    return np.where(flat, lo - 1.0, lo), np.where(flat, hi + 1.0, hi)
+
+
+def fit_network(
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    hidden_units: int = 50,
+    activation: str = "tanh",
+    solver: str = "adam",
+    max_iter: int = 150,
+    learning_rate: float = 1e-3,
+    batch_size: int = 200,
+    alpha: float = 1e-4,
+    seed: int = 0,
+) -> NetworkWeights:
+    """Fit the network with scikit-learn's ``MLPRegressor`` and export its weights.
+
+    Args:
+        x: Inputs, shape (n_samples, n_in).
+        y: Targets, shape (n_samples, n_out).
+        hidden_units: Hidden units.
+        activation: Hidden activation (tanh, relu, logistic, identity).
+        solver: ``"adam"`` or ``"lbfgs"``.
+        max_iter: Epochs or iterations.
+        learning_rate: Adam's initial learning rate.
+        batch_size: Adam's minibatch size.
+        alpha: L2 penalty.
+        seed: Seed of the initial weights and of the minibatch order (deterministic).
+
+    Returns:
+        The exported weights and scalers.
+    """
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.neural_network import MLPRegressor
+
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if x.ndim != 2 or y.ndim != 2 or x.shape[0] != y.shape[0] or x.shape[0] < 2:
+        raise PolicyError(f"need matching (n, n_in) and (n, n_out) data, got {x.shape}, {y.shape}")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise PolicyError("training data contains non-finite values")
+    x_min, x_max = _span(x.min(axis=0), x.max(axis=0))
+    y_min, y_max = _span(y.min(axis=0), y.max(axis=0))
+    xs = 2.0 * (x - x_min) / (x_max - x_min) - 1.0
+    ys = 2.0 * (y - y_min) / (y_max - y_min) - 1.0
+    net = MLPRegressor(
+        hidden_layer_sizes=(hidden_units,),
+        activation=activation,  # type: ignore[arg-type]
+        solver=solver,  # type: ignore[arg-type]
+        alpha=alpha,
+        batch_size=min(batch_size, x.shape[0]),
+        learning_rate_init=learning_rate,
+        max_iter=max_iter,
+        tol=0.0,
+        n_iter_no_change=max_iter + 1,  # run every epoch: a fixed, reproducible amount of work
+        random_state=seed,
+        shuffle=True,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        net.fit(xs, ys)
+    return NetworkWeights(
+        w1=np.asarray(net.coefs_[0], float),
+        b1=np.asarray(net.intercepts_[0], float),
+        w2=np.asarray(net.coefs_[1], float),
+        b2=np.asarray(net.intercepts_[1], float),
+        x_min=x_min,
+        x_max=x_max,
+        y_min=y_min,
+        y_max=y_max,
+        activation=activation,
+    )

@@ -1,0 +1,308 @@
+"""The shape policy: (r_c, r_L) → forcing weights → a DMP trajectory between any start and goal.
+
+Prediction is plain numpy (the exported network), optionally followed by the exact calibration of
+:class:`~dmptamp.policy.config.PolicyConfig` (``calibrate``). A policy is stored as two files:
+``policy.npz`` (arrays) and ``policy.json`` (format version, formulation, DMP config, trained r_L
+and r_c range, the NPZ's SHA-256). :meth:`ShapePolicy.load` rejects any defect with
+:class:`~dmptamp.errors.ArtifactError`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dmptamp import __version__
+from dmptamp.config import from_dict, to_dict
+from dmptamp.dmp import (
+    DMP,
+    MIN_HORIZONTAL_DISTANCE,
+    DMPConfig,
+    Trajectory,
+    demo_endpoints,
+    height_shear,
+    minimum_jerk_demo,
+    roto_dilatation,
+)
+from dmptamp.errors import ArtifactError, DmpTampError, InputError, PolicyError
+from dmptamp.io import atomic_write_bytes, npz_bytes, read_json, read_npz, sha256_bytes, write_json
+from dmptamp.policy.network import NetworkWeights
+from dmptamp.shapes.geometry import checkpoint_fractions
+
+FORMAT_VERSION = 1
+ARTIFACT_KIND = "dmptamp.shape_policy"
+POLICY_JSON = "policy.json"
+POLICY_NPZ = "policy.npz"
+_NET_KEYS = ("w1", "b1", "w2", "b2", "x_min", "x_max", "y_min", "y_max")
+
+
+class PolicyInputError(PolicyError, InputError):
+    """An invalid request to the policy (r_c out of range, untrained r_L, start == goal)."""
+
+
+class ShapePolicy:
+    """The learned map (r_c, r_L) → 20 forcing weights (10 along X, then 10 along Z).
+
+    Args:
+        network: Exported network weights.
+        dmp_config: DMP the weights belong to (formulation included).
+        demo_weights: The demonstration's fitted weights, shape (3, n_basis); its lateral row is
+            used as is.
+        trained_rl: The r_L values the network was trained on.
+        rc_range: The (min, max) measured r_c of the training samples.
+        calibrate: Apply the exact goal and height calibration after the network.
+        metadata: Extra plain data kept in ``policy.json`` (seed, config, figures).
+    """
+
+    def __init__(
+        self,
+        network: NetworkWeights,
+        dmp_config: DMPConfig,
+        demo_weights: np.ndarray,
+        trained_rl: tuple[float, ...],
+        rc_range: tuple[float, float],
+        calibrate: bool = True,
+        metadata: dict[str, Any] | None = None,
+    ) -> None:
+        self.network = network
+        self.dmp_config = dmp_config
+        self.dmp = DMP(dmp_config)
+        nb = self.dmp.n_basis
+        if demo_weights.shape != (3, nb):
+            raise PolicyError(f"demo_weights must have shape (3, {nb}), got {demo_weights.shape}")
+        if network.w2.shape[1] != 2 * nb or network.w1.shape[0] != 2:
+            raise PolicyError(
+                f"network maps {network.w1.shape[0]} -> {network.w2.shape[1]} values; "
+                f"the DMP needs 2 -> {2 * nb}"
+            )
+        self.demo_weights = np.array(demo_weights, float)
+        self.trained_rl = tuple(float(r) for r in trained_rl)
+        self.rc_range = (float(rc_range[0]), float(rc_range[1]))
+        self.calibrate = bool(calibrate)
+        self.metadata = dict(metadata or {})
+        self._demo_start, self._demo_goal = demo_endpoints(dmp_config)
+        # Precomputed pieces of the linear map used by predict/calibration.
+        lm = self.dmp.linear_map
+        self._gt = np.ascontiguousarray(lm.g_y.T)  # (n_basis, n_steps)
+        self._end = lm.g_y[-1].copy()  # response of y_T to θ
+        self._end_sq = float(self._end @ self._end)
+        self._x_base = lm.b_y * dmp_config.demo_length
+        self._checkpoints = {
+            rl: np.array(checkpoint_fractions(rl)) * dmp_config.demo_length for rl in trained_rl
+        }
+
+    @property
+    def formulation(self) -> str:
+        """The DMP formulation name."""
+        return self.dmp_config.formulation
+
+    @property
+    def n_basis(self) -> int:
+        """Basis functions per dimension."""
+        return self.dmp.n_basis
+
+    # -- prediction ------------------------------------------------------------------------
+    def _check_rc(self, rc: float) -> None:
+        lo, hi = self.rc_range
+        if not (math.isfinite(rc) and lo <= rc <= hi):
+            raise PolicyInputError(f"r_c {rc} is outside the trained range [{lo:.3f}, {hi:.3f}]")
+
+    def _check_rl(self, rl: float, *, trained_only: bool) -> float:
+        if trained_only:
+            for r in self.trained_rl:
+                if abs(r - rl) < 1e-6:
+                    return r
+            valid = ", ".join(f"{r:g}" for r in self.trained_rl)
+            raise PolicyInputError(f"r_L {rl} is not a trained value; trained: {valid}")
+        lo, hi = min(self.trained_rl), max(self.trained_rl)
+        if not (math.isfinite(rl) and lo - 1e-9 <= rl <= hi + 1e-9):
+            raise PolicyInputError(f"r_L {rl} is outside the trained range [{lo:g}, {hi:g}]")
+        return float(rl)
+
+    def predict_network(self, rc: float, rl: float) -> np.ndarray:
+        """The bare network output for (r_c, r_L), shape (2 n_basis,) (no calibration)."""
+        self._check_rc(float(rc))
+        rl = self._check_rl(float(rl), trained_only=False)
+        out: np.ndarray = self.network.predict(np.array([float(rc), rl]))
+        return out
+
+    def _calibrated(self, theta: np.ndarray, rc: float, rl: float) -> np.ndarray:
+        """Exact goal closure (minimum-norm) and height scaling on the demonstration geometry."""
+        nb = self.n_basis
+        length = self.dmp_config.demo_length
+        tx = theta[:nb].copy()
+        tz = theta[nb:].copy()
+        # y_T = b_N l + c·θ_X along X and c·θ_Z along Z: move θ along c to put y_T on the goal.
+        tx += self._end * (length - (self._x_base[-1] + self._end @ tx)) / self._end_sq
+        tz -= self._end * (self._end @ tz) / self._end_sq
+        checkpoints = self._checkpoints.get(rl)
+        if checkpoints is None:
+            checkpoints = np.array(checkpoint_fractions(rl, exact=False)) * length
+        xs = self._x_base + tx @ self._gt
+        idx = np.abs(xs[None, :] - checkpoints[:, None]).argmin(axis=1)
+        height = float((tz @ self._gt[:, idx]).min())
+        target = rc * length
+        # z is linear in θ_Z (start and goal at height 0), so scaling θ_Z scales H exactly;
+        # only done where both heights are clearly positive and the change is moderate.
+        if height > 0.02 * length and target > 0.02 * length and 0.5 < target / height < 2.0:
+            tz *= target / height
+        return np.concatenate([tx, tz])
+
+    def _predict_rl(self, rc: float, rl: float) -> np.ndarray:
+        theta: np.ndarray = self.network.predict(np.array([rc, rl]))
+        return self._calibrated(theta, rc, rl) if self.calibrate else theta
+
+    def predict(self, rc: float, rl: float) -> np.ndarray:
+        """Forcing weights for (r_c, r_L): 10 along X then 10 along Z, shape (2 n_basis,).
+
+        r_L may lie between trained values (to study interpolation); :meth:`rollout` requires a
+        trained one.
+        """
+        self._check_rc(float(rc))
+        return self._predict_rl(float(rc), self._check_rl(float(rl), trained_only=False))
+
+    def full_weights(self, theta: np.ndarray) -> np.ndarray:
+        """The (3, n_basis) weight matrix: X and Z from ``theta``, lateral from the demo."""
+        nb = self.n_basis
+        return np.stack([theta[:nb], self.demo_weights[1], theta[nb:]])
+
+    def rollout(self, rc: float, rl: float, start: np.ndarray, goal: np.ndarray) -> Trajectory:
+        """The trajectory for (r_c, r_L) from ``start`` to ``goal`` in world coordinates.
+
+        The forcing term learned on the demonstration (along +X) is roto-dilated to the
+        horizontal start → goal direction and length; Z is up. Start and goal may differ in
+        height: the DMP is rolled out to the goal at the start's height and sheared onto the
+        real goal (:func:`~dmptamp.dmp.height_shear`), so the arch keeps its height over the
+        start/goal plane and r_c, r_L keep their meaning.
+
+        Args:
+            rc: Requested r_c, inside :attr:`rc_range`.
+            rl: Requested r_L, one of :attr:`trained_rl`.
+            start: Start, shape (3,) [m].
+            goal: Goal, shape (3,) [m].
+
+        Returns:
+            Trajectory with ys of shape (n_steps, 3) [m].
+
+        Raises:
+            PolicyInputError: r_c out of range, r_L untrained, or start == goal horizontally.
+        """
+        rc = float(rc)
+        self._check_rc(rc)
+        rl = self._check_rl(float(rl), trained_only=True)
+        start = np.asarray(start, float)
+        goal = np.asarray(goal, float)
+        if start.shape != (3,) or goal.shape != (3,):
+            raise PolicyInputError(f"start and goal must have shape (3,), got {start.shape}")
+        if not (np.isfinite(start).all() and np.isfinite(goal).all()):
+            raise PolicyInputError("start and goal must be finite")
+        if math.hypot(goal[0] - start[0], goal[1] - start[1]) < MIN_HORIZONTAL_DISTANCE:
+            raise PolicyInputError(
+                f"start {start.tolist()} and goal {goal.tolist()} coincide horizontally; "
+                "a shape needs a horizontal start -> goal distance"
+            )
+        weights = self.full_weights(self._predict_rl(rc, rl))
+        rotation = roto_dilatation(start, goal, self._demo_start, self._demo_goal)
+        if goal[2] == start[2]:
+            return self.dmp.rollout(start, goal, weights, rotation)
+        level = np.array([goal[0], goal[1], start[2]])
+        return height_shear(self.dmp.rollout(start, level, weights, rotation), start, goal)
+
+    # -- artifact --------------------------------------------------------------------------
+    def save(self, directory: str | Path) -> None:
+        """Write ``policy.npz`` and ``policy.json`` into ``directory`` (each atomically)."""
+        directory = Path(directory)
+        arrays = self.network.to_arrays()
+        arrays["demo_weights"] = self.demo_weights
+        data = npz_bytes(arrays)
+        atomic_write_bytes(directory / POLICY_NPZ, data)
+        meta = {
+            "kind": ARTIFACT_KIND,
+            "format_version": FORMAT_VERSION,
+            "dmptamp_version": __version__,
+            "formulation": self.formulation,
+            "dmp": to_dict(self.dmp_config),
+            "activation": self.network.activation,
+            "hidden_units": int(self.network.w1.shape[1]),
+            "n_outputs": int(self.network.w2.shape[1]),
+            "trained_rl": list(self.trained_rl),
+            "rc_range": list(self.rc_range),
+            "calibrate": self.calibrate,
+            "npz_sha256": sha256_bytes(data),
+            "metadata": self.metadata,
+        }
+        write_json(directory / POLICY_JSON, meta)
+
+    @classmethod
+    def load(cls, directory: str | Path, formulation: str | None = None) -> ShapePolicy:
+        """Load a saved policy, checking version, checksum, shapes and DMP consistency.
+
+        Args:
+            directory: Directory holding ``policy.json`` and ``policy.npz``.
+            formulation: If given, the formulation the policy must belong to.
+
+        Raises:
+            ArtifactError: Missing, corrupted, truncated, wrong-version or mismatched files.
+        """
+        directory = Path(directory)
+        if not directory.is_dir():
+            raise ArtifactError(f"{directory}: no policy directory (run 'dmptamp train' first)")
+        meta = read_json(directory / POLICY_JSON)
+        where = directory / POLICY_JSON
+        if not isinstance(meta, dict) or meta.get("kind") != ARTIFACT_KIND:
+            raise ArtifactError(f"{where}: not a dmptamp shape-policy file")
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise ArtifactError(
+                f"{where}: format version {meta.get('format_version')!r}, "
+                f"this dmptamp reads version {FORMAT_VERSION}"
+            )
+        npz_path = directory / POLICY_NPZ
+        try:
+            data = npz_path.read_bytes()
+        except FileNotFoundError:
+            raise ArtifactError(f"{npz_path}: file not found") from None
+        if sha256_bytes(data) != meta.get("npz_sha256"):
+            raise ArtifactError(f"{npz_path}: checksum does not match {POLICY_JSON} (corrupted?)")
+        arrays = read_npz(npz_path)
+        missing = [k for k in (*_NET_KEYS, "demo_weights") if k not in arrays]
+        if missing:
+            raise ArtifactError(f"{npz_path}: missing arrays {', '.join(missing)}")
+        try:
+            dmp_config = from_dict(DMPConfig, meta["dmp"], where=f"{where}:dmp")
+            if meta["formulation"] != dmp_config.formulation:
+                raise ArtifactError(f"{where}: formulation and dmp.formulation disagree")
+            if formulation is not None and dmp_config.formulation != formulation:
+                raise ArtifactError(
+                    f"{where}: policy is for formulation {dmp_config.formulation!r}, "
+                    f"expected {formulation!r}"
+                )
+            network = NetworkWeights(
+                **{k: np.asarray(arrays[k], float) for k in _NET_KEYS},
+                activation=str(meta["activation"]),
+            )
+            policy = cls(
+                network,
+                dmp_config,
+                np.asarray(arrays["demo_weights"], float),
+                tuple(float(r) for r in meta["trained_rl"]),
+                (float(meta["rc_range"][0]), float(meta["rc_range"][1])),
+                calibrate=bool(meta["calibrate"]),
+                metadata=dict(meta.get("metadata", {})),
+            )
+        except ArtifactError:
+            raise
+        except (DmpTampError, KeyError, TypeError, ValueError, IndexError) as exc:
+            raise ArtifactError(f"{where}: inconsistent policy artifact ({exc})") from None
+        # The stored demonstration fit must be the one this DMP configuration produces.
+        expected = policy.dmp.fit(minimum_jerk_demo(dmp_config))
+        if not np.allclose(expected, policy.demo_weights, rtol=1e-9, atol=1e-9):
+            raise ArtifactError(
+                f"{npz_path}: demonstration weights do not match the stored DMP configuration"
+            )
+        for name, arr in arrays.items():
+            if not np.isfinite(arr).all():
+                raise ArtifactError(f"{npz_path}: array {name} holds non-finite values")
+        return policy

@@ -1,0 +1,63 @@
+"""Trajectory shapes: checkpoint geometry, r_c and r_L, the PI² cost and the shape library.
+
+Follows the thesis (Urbaniak 2021; SPEC §5–§6): the start → goal segment is split into 21 equal
+parts; r_L selects the checkpoint pair L̃ = (11 − 10 r_L, 10 + 10 r_L); H is the smaller height at
+the two checkpoints; r_c = H / l_D. The library runs PI² once per r_L ∈ {0.1, …, 1.0} from the
+demonstration up to r_c = 1, recording one sample (r_c, r_L) → θ per update.
+
+Notation:
+
+| symbol | code | meaning |
+| --- | --- | --- |
+| l_D | ``length`` | horizontal start → goal distance [m] |
+| L̃₁, L̃₂ | ``checkpoint_boundaries`` | checkpoint boundaries (of 20 interior ones) |
+| p₁, p₂ | ``checkpoints`` | checkpoints along the path [m] |
+| H | ``height`` | min height at the checkpoints over the start → goal line [m] |
+| r_c | ``rc`` | H / l_D (measured) or Ĥ/l_D + c_clear (requested) |
+| r_L | ``rl`` | steepness (L̃₂ − L̃₁ + 1)/20 |
+| d_g, d_H | ``d_g``, ``d_h`` | goal and height errors relative to l_D |
+| S | ``cost`` | −H + 10‖g − y_T‖ + S_scope |
+"""
+
+from dmptamp.shapes.config import LibraryConfig
+from dmptamp.shapes.cost import CostTerms, shape_cost
+from dmptamp.shapes.geometry import (
+    N_SEGMENTS,
+    ShapeInputError,
+    ShapeMeasures,
+    checkpoint_boundaries,
+    checkpoint_fractions,
+    heights_at,
+    measure_shape,
+    path_frame,
+    rl_from_boundaries,
+)
+from dmptamp.shapes.library import (
+    RunResult,
+    RunStatus,
+    ShapeDataset,
+    ShapeLibrary,
+    build_library,
+    run_pi2,
+)
+
+__all__ = [
+    "N_SEGMENTS",
+    "CostTerms",
+    "LibraryConfig",
+    "RunResult",
+    "RunStatus",
+    "ShapeDataset",
+    "ShapeInputError",
+    "ShapeLibrary",
+    "ShapeMeasures",
+    "build_library",
+    "checkpoint_boundaries",
+    "checkpoint_fractions",
+    "heights_at",
+    "measure_shape",
+    "path_frame",
+    "rl_from_boundaries",
+    "run_pi2",
+    "shape_cost",
+]

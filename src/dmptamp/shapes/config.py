@@ -1,0 +1,50 @@
+"""Settings of the shape library (the thesis's values as defaults)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dmptamp.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class LibraryConfig:
+    """The ten-run shape library and the PI² cost (SPEC §5–§6).
+
+    Attributes:
+        rl_values: Steepness classes r_L, one PI² run each (thesis: 0.1, 0.2, …, 1.0); each must
+            be a multiple of 0.1 in [0.1, 1].
+        target_height: H* — a run stops once H > H* (thesis: 0.15 m, i.e. r_c = 1 on the 0.15 m
+            demonstration) ...
+        goal_tolerance: ... and the goal error ‖g − y_T‖ < this (thesis: 0.001 m).
+        goal_weight: Weight of ‖g − y_T‖ in the cost (thesis: 10).
+        scope_margin: m of the scope cost that keeps the path between start and goal along X
+            (thesis: 0.001 m).
+    """
+
+    rl_values: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+    target_height: float = 0.15
+    goal_tolerance: float = 0.001
+    goal_weight: float = 10.0
+    scope_margin: float = 0.001
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` for values outside their valid range."""
+        if not self.rl_values:
+            raise ConfigError("library.rl_values must not be empty")
+        for rl in self.rl_values:
+            if not (0.1 - 1e-9 <= rl <= 1.0 + 1e-9) or abs(rl * 10 - round(rl * 10)) > 1e-6:
+                raise ConfigError(
+                    f"library.rl_values: {rl} is not one of 0.1, 0.2, ..., 1.0 "
+                    "(r_L must select whole boundaries of the 21 segments)"
+                )
+        if len(set(round(r, 6) for r in self.rl_values)) != len(self.rl_values):
+            raise ConfigError(f"library.rl_values has duplicates: {self.rl_values}")
+        if not self.target_height > 0:
+            raise ConfigError(f"library.target_height must be > 0 m, got {self.target_height}")
+        if not self.goal_tolerance > 0:
+            raise ConfigError(f"library.goal_tolerance must be > 0 m, got {self.goal_tolerance}")
+        if self.goal_weight < 0:
+            raise ConfigError(f"library.goal_weight must be >= 0, got {self.goal_weight}")
+        if self.scope_margin < 0:
+            raise ConfigError(f"library.scope_margin must be >= 0 m, got {self.scope_margin}")

@@ -1,0 +1,249 @@
+"""The ten-run shape library: PI² from the demonstration up to r_c = 1, one run per r_L.
+
+Per update j (SPEC §6): draw K samples θ_k = θ + ε_k on the 20 learned weights (10 along X,
+then 10 along Z), roll them out on the demonstration geometry (all K in one matrix product through
+the DMP's linear map), weigh them by the PI² rule, move θ to the weighted mean, roll out the new θ
+and record one training sample (r_c measured on it, r_L) → θ. A run stops once H > H* and
+‖g − y_T‖ is below the tolerance, or at ``max_updates``.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmptamp.dmp import DMP, minimum_jerk_demo
+from dmptamp.improve import EpisodicOptimizer, PI2Config
+from dmptamp.shapes.config import LibraryConfig
+from dmptamp.shapes.cost import shape_cost
+from dmptamp.shapes.geometry import checkpoint_fractions
+
+log = logging.getLogger(__name__)
+
+#: Progress callback: (run index, update index, measured r_c of the new mean).
+Progress = Callable[[int, int, float], None]
+
+
+class RunStatus(enum.Enum):
+    """How a PI² run ended."""
+
+    CONVERGED = "converged"  # H > H* and goal error below tolerance
+    MAX_UPDATES = "max_updates"  # the update cap was reached first
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One PI² run of the library.
+
+    Attributes:
+        rl: Steepness class.
+        status: How it ended.
+        n_updates: Updates performed (= samples recorded).
+        seconds: Wall-clock time of the run [s].
+        final_rc: r_c of the final mean.
+        final_goal_error: ‖g − y_T‖ of the final mean [m].
+        final_weights: Final learned weights, shape (2 n_basis,).
+    """
+
+    rl: float
+    status: RunStatus
+    n_updates: int
+    seconds: float
+    final_rc: float
+    final_goal_error: float
+    final_weights: np.ndarray
+
+
+@dataclass(frozen=True)
+class ShapeDataset:
+    """Every training sample of the library (one per PI² update).
+
+    Attributes:
+        rc: Measured r_c of each sample, shape (n_samples,).
+        rl: r_L of each sample, shape (n_samples,).
+        weights: Learned weights (X then Z), shape (n_samples, 2 n_basis).
+        run: Run index, shape (n_samples,).
+        update: Update index within its run (1-based), shape (n_samples,).
+        goal_error: ‖g − y_T‖ on the demonstration geometry [m], shape (n_samples,).
+    """
+
+    rc: np.ndarray
+    rl: np.ndarray
+    weights: np.ndarray
+    run: np.ndarray
+    update: np.ndarray
+    goal_error: np.ndarray
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.rc.shape[0])
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Arrays for an NPZ file."""
+        return {
+            "rc": self.rc,
+            "rl": self.rl,
+            "weights": self.weights,
+            "run": self.run,
+            "update": self.update,
+            "goal_error": self.goal_error,
+        }
+
+
+@dataclass(frozen=True)
+class ShapeLibrary:
+    """Result of :func:`build_library`.
+
+    Attributes:
+        runs: One result per r_L, in the order of ``LibraryConfig.rl_values``.
+        dataset: All samples.
+        demo_weights: The demonstration's fitted weights, shape (3, n_basis).
+    """
+
+    runs: tuple[RunResult, ...]
+    dataset: ShapeDataset
+    demo_weights: np.ndarray
+
+
+def run_pi2(
+    dmp: DMP,
+    demo_weights: np.ndarray,
+    rl: float,
+    pi2: PI2Config,
+    library: LibraryConfig,
+    rng: np.random.Generator,
+    progress: Callable[[int, float], None] | None = None,
+    exploration_scale: float = 1.0,
+) -> tuple[RunResult, dict[str, np.ndarray]]:
+    """One PI² run for steepness ``rl``, from the demonstration up to H > H*.
+
+    Args:
+        dmp: The DMP (its formulation and linear map).
+        demo_weights: Fitted demonstration weights, shape (3, n_basis).
+        rl: Steepness class r_L.
+        pi2: Optimiser settings.
+        library: Cost and stopping settings.
+        rng: Random generator of this run.
+        progress: Called as progress(update, r_c) after each update.
+        exploration_scale: Multiplies ``pi2.sigma`` (formulation-dependent weight scale).
+
+    Returns:
+        The run result and its samples (arrays rc, weights, goal_error).
+    """
+    t0 = time.perf_counter()
+    nb = dmp.n_basis
+    length = dmp.config.demo_length
+    lm = dmp.linear_map
+    # Rollout x_n = b_n l + G[n] θ_X (start 0), z_n = G[n] θ_Z; lateral stays the demo's.
+    gt = np.ascontiguousarray(lm.g_y.T)  # (n_basis, n_steps)
+    x_base = lm.b_y * length
+    lateral_end = float(lm.g_y[-1] @ demo_weights[1])
+    checkpoints = np.array(checkpoint_fractions(rl)) * length
+    opt = EpisodicOptimizer(
+        np.concatenate([demo_weights[0], demo_weights[2]]),
+        pi2.sigma * exploration_scale,
+        n_samples=pi2.n_samples,
+        eliteness=pi2.eliteness,
+        weighting=pi2.weighting,
+        covariance_decay=pi2.covariance_decay,
+    )
+
+    def evaluate(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        xs = x_base + theta[..., :nb] @ gt
+        zs = theta[..., nb:] @ gt
+        terms = shape_cost(
+            xs, zs, lateral_end, length, checkpoints, library.goal_weight, library.scope_margin
+        )
+        return terms.cost, terms.height, terms.goal_error
+
+    rcs = np.empty(pi2.max_updates)
+    goal_errors = np.empty(pi2.max_updates)
+    weights = np.empty((pi2.max_updates, 2 * nb))
+    status = RunStatus.MAX_UPDATES
+    n = 0
+    for n in range(1, pi2.max_updates + 1):
+        samples = opt.ask(rng)
+        costs, _, _ = evaluate(samples)
+        mean = opt.tell(samples, costs)
+        _, height, goal_error = evaluate(mean)
+        rc = float(height) / length
+        rcs[n - 1] = rc
+        goal_errors[n - 1] = float(goal_error)
+        weights[n - 1] = mean
+        if progress is not None:
+            progress(n, rc)
+        if height > library.target_height and goal_error < library.goal_tolerance:
+            status = RunStatus.CONVERGED
+            break
+    result = RunResult(
+        rl=float(rl),
+        status=status,
+        n_updates=n,
+        seconds=time.perf_counter() - t0,
+        final_rc=float(rcs[n - 1]),
+        final_goal_error=float(goal_errors[n - 1]),
+        final_weights=weights[n - 1].copy(),
+    )
+    if status is not RunStatus.CONVERGED:
+        log.warning("r_L=%.1f: no convergence within %d updates", rl, pi2.max_updates)
+    return result, {"rc": rcs[:n], "weights": weights[:n], "goal_error": goal_errors[:n]}
+
+
+def build_library(
+    dmp: DMP,
+    pi2: PI2Config,
+    library: LibraryConfig,
+    rng: np.random.Generator,
+    progress: Progress | None = None,
+    exploration_scale: float = 1.0,
+    demo_weights: np.ndarray | None = None,
+) -> ShapeLibrary:
+    """Fit the demonstration and run PI² once per r_L (independent generators per run).
+
+    Args:
+        dmp: The DMP.
+        pi2: Optimiser settings.
+        library: r_L values, cost and stopping settings.
+        rng: Random generator; each run gets its own child generator spawned from it.
+        progress: Called as progress(run index, update, r_c) after each update.
+        exploration_scale: Multiplies ``pi2.sigma`` (formulation-dependent weight scale).
+        demo_weights: The demonstration's fitted weights (3, n_basis); fitted here if None.
+
+    Returns:
+        The library: per-run results and every sample.
+    """
+    if demo_weights is None:
+        demo_weights = dmp.fit(minimum_jerk_demo(dmp.config))
+    runs: list[RunResult] = []
+    parts: list[dict[str, np.ndarray]] = []
+    for i_run, (rl, child) in enumerate(
+        zip(library.rl_values, rng.spawn(len(library.rl_values)), strict=True)
+    ):
+        callback = None if progress is None else (lambda u, rc, i=i_run: progress(i, u, rc))
+        result, arrays = run_pi2(
+            dmp, demo_weights, rl, pi2, library, child, callback, exploration_scale
+        )
+        log.info(
+            "r_L=%.1f: %s after %d updates (%.2f s), r_c=%.3f, goal error %.2g m",
+            rl,
+            result.status.value,
+            result.n_updates,
+            result.seconds,
+            result.final_rc,
+            result.final_goal_error,
+        )
+        runs.append(result)
+        arrays["rl"] = np.full(result.n_updates, float(rl))
+        arrays["run"] = np.full(result.n_updates, i_run, dtype=np.int64)
+        arrays["update"] = np.arange(1, result.n_updates + 1, dtype=np.int64)
+        parts.append(arrays)
+    dataset = ShapeDataset(
+        **{k: np.concatenate([p[k] for p in parts]) for k in parts[0]}  # type: ignore[arg-type]
+    )
+    return ShapeLibrary(runs=tuple(runs), dataset=dataset, demo_weights=demo_weights)

@@ -1,0 +1,237 @@
+"""The shape policy: quality bar, artifact checks, input errors, cache, determinism."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmptamp.config import apply_overrides
+from dmptamp.errors import ArtifactError, ConfigError, InputError
+from dmptamp.io import atomic_directory
+from dmptamp.policy import (
+    FORMAT_VERSION,
+    PolicyInputError,
+    ShapePolicy,
+    TrainConfig,
+    cache_dir,
+    default_policy,
+    evaluate_policy,
+    train,
+    write_training,
+)
+from dmptamp.shapes import measure_shape
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> tuple:
+    """One full default training (the thesis's workload), written to a directory."""
+    result = train(TrainConfig(), seed=0)
+    out = tmp_path_factory.mktemp("policy")
+    with atomic_directory(out) as staging:
+        write_training(result, staging)
+    return result, out
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_ten_runs_converge(trained: tuple) -> None:
+    result, _ = trained
+    assert [r.rl for r in result.library.runs] == pytest.approx([k / 10 for k in range(1, 11)])
+    assert all(r.status.value == "converged" for r in result.library.runs)
+    assert all(r.final_rc > 1.0 and r.final_goal_error < 1e-3 for r in result.library.runs)
+
+
+def test_quality_bar_on_held_out_pairs(trained: tuple) -> None:
+    result, out = trained
+    assert result.quality.passed
+    policy = ShapePolicy.load(out)
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        rl = float(rng.choice(policy.trained_rl))
+        rc = float(rng.uniform(0.1, 1.0))
+        start = rng.uniform([-0.5, -0.5, 0.0], [0.5, 0.5, 0.1])
+        angle = rng.uniform(-np.pi, np.pi)
+        goal = start + rng.uniform(0.05, 0.4) * np.array([np.cos(angle), np.sin(angle), 0.0])
+        m = measure_shape(policy.rollout(rc, rl, start, goal).ys, start, goal, rl, rc)
+        assert abs(m.rc - rc) <= 0.02
+        assert m.d_g < 0.005
+
+
+def test_bare_network_is_close(trained: tuple) -> None:
+    """Without calibration the network alone is near, though not always within, the bar."""
+    result, _ = trained
+    assert result.quality_network.max_rc_error < 0.06
+    assert result.quality_network.max_goal_error < 0.02
+    q = evaluate_policy(result.policy, calibrate=False)
+    assert q.max_rc_error == pytest.approx(result.quality_network.max_rc_error)
+
+
+def test_saved_policy_predicts_the_same(trained: tuple) -> None:
+    result, out = trained
+    loaded = ShapePolicy.load(out, formulation="thesis")
+    for rc, rl in [(0.1, 0.1), (0.37, 0.6), (1.0, 1.0)]:
+        assert np.array_equal(loaded.predict(rc, rl), result.policy.predict(rc, rl))
+    assert loaded.trained_rl == pytest.approx([k / 10 for k in range(1, 11)])
+    assert loaded.rc_range[0] < 0.1 and loaded.rc_range[1] >= 1.0
+    assert loaded.formulation == "thesis"
+
+
+def test_prediction_path_does_not_import_sklearn(trained: tuple) -> None:
+    _, out = trained
+    code = (
+        "import sys, numpy as np\n"
+        "from dmptamp.policy import ShapePolicy\n"
+        f"p = ShapePolicy.load({str(out)!r})\n"
+        "p.predict(0.3, 0.5); p.rollout(0.3, 0.5, np.zeros(3), np.array([0.1, 0.2, 0.0]))\n"
+        "print('sklearn' in sys.modules)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "False"
+
+
+def test_rollout_shape_and_endpoints(trained: tuple) -> None:
+    result, _ = trained
+    policy = result.policy
+    start, goal = np.array([0.4, -0.1, 0.02]), np.array([0.55, 0.05, 0.02])
+    traj = policy.rollout(0.3, 0.4, start, goal)
+    assert traj.ys.shape == (200, 3) and traj.yds.shape == (200, 3)
+    assert traj.ys[0] == pytest.approx(start)
+    assert np.linalg.norm(traj.ys[-1] - goal) < 1e-6
+
+
+def test_rollout_with_different_heights(trained: tuple) -> None:
+    """From a high home pose down to a cube: well defined, ends at the goal, clears the line."""
+    policy = trained[0].policy
+    start, goal = np.array([0.3, 0.0, 0.40]), np.array([0.5, 0.1, 0.02])
+    traj = policy.rollout(0.2, 1.0, start, goal)
+    assert np.isfinite(traj.ys).all()
+    assert np.linalg.norm(traj.ys[-1] - goal) < 1e-6
+    flat_goal = np.array([goal[0], goal[1], start[2]])
+    flat = policy.rollout(0.2, 1.0, start, flat_goal)
+    for rl in policy.trained_rl:
+        m = measure_shape(policy.rollout(0.2, rl, start, goal).ys, start, goal, rl, 0.2)
+        assert abs(m.rc - 0.2) <= 0.02 and m.d_g < 0.005  # the same bar over the tilted plane
+    # the same horizontal path, heights sheared onto the tilted plane
+    assert np.abs(traj.ys[:, :2] - flat.ys[:, :2]).max() < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("rc", "rl", "goal", "match"),
+    [
+        (1.5, 0.5, [0.5, 0.1, 0.0], "outside the trained range"),
+        (float("nan"), 0.5, [0.5, 0.1, 0.0], "outside the trained range"),
+        (0.3, 0.55, [0.5, 0.1, 0.0], "not a trained value; trained: 0.1, 0.2"),
+        (0.3, 0.5, [0.4, 0.0, 0.3], "coincide horizontally"),
+    ],
+)
+def test_rollout_input_errors(trained: tuple, rc: float, rl: float, goal: list, match: str) -> None:
+    policy = trained[0].policy
+    with pytest.raises(PolicyInputError, match=match) as info:
+        policy.rollout(rc, rl, np.array([0.4, 0.0, 0.0]), np.array(goal))
+    assert isinstance(info.value, InputError)
+
+
+def test_predict_between_trained_rl(trained: tuple) -> None:
+    policy = trained[0].policy
+    assert policy.predict(0.4, 0.55).shape == (20,)
+    with pytest.raises(PolicyInputError, match="outside the trained range"):
+        policy.predict(0.4, 1.2)
+
+
+def _corrupt_npz(d: Path) -> None:
+    data = bytearray((d / "policy.npz").read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    (d / "policy.npz").write_bytes(bytes(data))
+
+
+def _truncate_npz(d: Path) -> None:
+    data = (d / "policy.npz").read_bytes()
+    (d / "policy.npz").write_bytes(data[: len(data) // 3])
+
+
+def _edit_json(d: Path, **changes: object) -> None:
+    meta = json.loads((d / "policy.json").read_text())
+    meta.update(changes)
+    (d / "policy.json").write_text(json.dumps(meta))
+
+
+@pytest.mark.parametrize(
+    ("defect", "match"),
+    [
+        (_corrupt_npz, "checksum"),
+        (_truncate_npz, "checksum"),
+        (lambda d: _edit_json(d, format_version=FORMAT_VERSION + 1), "format version"),
+        (lambda d: _edit_json(d, kind="something"), "not a dmptamp shape-policy"),
+        (lambda d: (d / "policy.json").write_text("{not json"), "not valid JSON"),
+        (lambda d: (d / "policy.npz").unlink(), "not found"),
+        (lambda d: (d / "policy.json").unlink(), "not found"),
+        (lambda d: _edit_json(d, formulation="ijspeert"), "disagree"),
+        (
+            lambda d: _edit_json(
+                d, dmp={**json.loads((d / "policy.json").read_text())["dmp"], "n_basis": 12}
+            ),
+            "inconsistent|shape",
+        ),
+        (
+            lambda d: _edit_json(
+                d, dmp={**json.loads((d / "policy.json").read_text())["dmp"], "demo_length": 0.2}
+            ),
+            "do not match",
+        ),
+    ],
+)
+def test_defective_artifacts_fail_clearly(trained: tuple, tmp_path: Path, defect, match) -> None:
+    d = _copy(trained[1], tmp_path / "p")
+    defect(d)
+    with pytest.raises(ArtifactError, match=match):
+        ShapePolicy.load(d)
+
+
+def test_wrong_formulation_and_missing_dir(trained: tuple, tmp_path: Path) -> None:
+    with pytest.raises(ArtifactError, match="expected 'ijspeert'"):
+        ShapePolicy.load(trained[1], formulation="ijspeert")
+    with pytest.raises(ArtifactError, match="no policy directory"):
+        ShapePolicy.load(tmp_path / "absent")
+
+
+def test_default_policy_uses_the_cache(trained: tuple, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("DMPTAMP_CACHE_DIR", str(tmp_path))
+    assert cache_dir() == tmp_path / "policy-thesis"
+    _copy(trained[1], tmp_path / "policy-thesis")
+    policy = default_policy()
+    assert policy is default_policy()  # memoised
+    assert np.array_equal(policy.predict(0.5, 0.5), trained[0].policy.predict(0.5, 0.5))
+
+
+def test_default_policy_trains_when_absent(trained: tuple, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("DMPTAMP_CACHE_DIR", str(tmp_path / "cache"))
+    policy = default_policy()
+    assert (tmp_path / "cache" / "policy-thesis" / "policy.json").exists()
+    # same code path and seed as the module fixture's training: the same network
+    assert np.array_equal(policy.predict(0.5, 0.5), trained[0].policy.predict(0.5, 0.5))
+
+
+def test_small_training_is_deterministic() -> None:
+    cfg = apply_overrides(
+        TrainConfig(),
+        ["library.rl_values=[0.2, 0.7]", "library.target_height=0.05", "policy.max_iter=20"],
+    )
+    a, b = train(cfg, seed=3), train(cfg, seed=3)
+    assert np.array_equal(a.policy.network.w1, b.policy.network.w1)
+    assert np.array_equal(a.library.dataset.weights, b.library.dataset.weights)
+    assert set(a.seconds) == {"demonstration", "pi2", "policy", "total"}
+
+
+def test_config_overrides_are_validated() -> None:
+    with pytest.raises(ConfigError, match="sigma"):
+        apply_overrides(TrainConfig(), ["pi2.sigma=-0.04"])
+    with pytest.raises(ConfigError, match="valid"):
+        apply_overrides(TrainConfig(), ["policy.nope=1"])

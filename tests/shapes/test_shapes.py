@@ -1,0 +1,144 @@
+"""Checkpoint geometry, shape measures, the PI² cost and the shape library."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dmptamp.dmp import DMP
+from dmptamp.errors import ConfigError, InputError
+from dmptamp.improve import PI2Config
+from dmptamp.shapes import (
+    LibraryConfig,
+    RunStatus,
+    ShapeInputError,
+    build_library,
+    checkpoint_boundaries,
+    checkpoint_fractions,
+    measure_shape,
+    rl_from_boundaries,
+    shape_cost,
+)
+
+RLS = [k / 10 for k in range(1, 11)]
+
+
+@pytest.mark.parametrize("rl", RLS)
+def test_checkpoints_round_trip(rl: float) -> None:
+    b1, b2 = checkpoint_boundaries(rl)
+    assert 1 <= b1 < b2 <= 20
+    assert b1 + b2 == 21  # symmetric about the centre
+    assert rl_from_boundaries(b1, b2) == pytest.approx(rl)
+
+
+def test_checkpoint_examples() -> None:
+    assert checkpoint_boundaries(0.1) == (10, 11)
+    assert checkpoint_boundaries(1.0) == (1, 20)
+    assert checkpoint_fractions(0.5) == pytest.approx((6 / 21, 15 / 21))
+    assert checkpoint_fractions(0.15, exact=False) == pytest.approx((9.5 / 21, 11.5 / 21))
+
+
+@pytest.mark.parametrize("rl", [0.0, 0.15, 1.1, -0.3])
+def test_invalid_rl(rl: float) -> None:
+    with pytest.raises(ShapeInputError, match=r"0\.1, 0\.2"):
+        checkpoint_boundaries(rl)
+
+
+def _trapezoid(start: np.ndarray, goal: np.ndarray, height: float, n: int = 400) -> np.ndarray:
+    """Up at 5 % of the path, flat, down at 95 %: heights at all inner checkpoints = height."""
+    s = np.linspace(0, 1, n)
+    ys = start + s[:, None] * (goal - start)
+    lift = np.clip(np.minimum(s, 1 - s) / 0.04, 0, 1) * height
+    ys[:, 2] += lift
+    return ys
+
+
+def test_measure_shape_of_a_trapezoid() -> None:
+    start, goal = np.array([0.3, 0.1, 0.02]), np.array([0.3, 0.5, 0.02])
+    ys = _trapezoid(start, goal, 0.08)
+    m = measure_shape(ys, start, goal, 0.5, rc_requested=0.25)
+    assert m.length == pytest.approx(0.4)
+    assert m.rc == pytest.approx(0.2)
+    assert m.d_h == pytest.approx(0.05)
+    assert m.d_g == pytest.approx(0.0, abs=1e-12)
+
+
+def test_height_over_a_tilted_start_goal_line() -> None:
+    start, goal = np.array([0.0, 0.0, 0.30]), np.array([0.2, 0.0, 0.05])
+    ys = _trapezoid(start, goal, 0.04)
+    m = measure_shape(ys, start, goal, 0.3)
+    assert m.rc == pytest.approx(0.2, abs=1e-3)  # measured over the line, not over z0 or g_z
+
+
+def test_measure_shape_errors() -> None:
+    ys = np.zeros((10, 3))
+    with pytest.raises(ShapeInputError, match="differ horizontally"):
+        measure_shape(ys, np.zeros(3), np.array([0, 0, 0.3]), 0.5)
+    with pytest.raises(InputError, match="shape"):
+        measure_shape(np.zeros((10, 2)), np.zeros(3), np.ones(3), 0.5)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    angle=st.floats(-np.pi, np.pi),
+    length=st.floats(0.02, 1.0),
+    height=st.floats(0.0, 0.5),
+    rl=st.sampled_from(RLS),
+)
+def test_measure_shape_is_rotation_and_scale_invariant(
+    angle: float, length: float, height: float, rl: float
+) -> None:
+    start = np.array([0.1, -0.2, 0.05])
+    goal = start + length * np.array([np.cos(angle), np.sin(angle), 0.0])
+    m = measure_shape(_trapezoid(start, goal, height * length), start, goal, rl)
+    assert np.isfinite(m.rc) and m.rc == pytest.approx(height, abs=1e-9)
+
+
+def test_cost_terms() -> None:
+    n = 50
+    length = 0.15
+    xs = np.linspace(0, length, n)[None].repeat(2, axis=0)
+    zs = np.zeros((2, n))
+    zs[1] = 0.05 * np.sin(np.linspace(0, np.pi, n))
+    terms = shape_cost(xs, zs, 0.0, length, np.array([0.06, 0.09]))
+    assert terms.scope == pytest.approx([0.0, 0.0])
+    assert terms.goal_error == pytest.approx([0.0, 0.0])
+    assert terms.cost[1] < terms.cost[0]  # higher is cheaper
+    over = xs.copy()
+    over[0, -5:] = length + 0.01  # beyond the goal by more than the margin
+    assert shape_cost(over, zs, 0.0, length, np.array([0.06, 0.09])).scope[0] > 0
+
+
+def test_library_config_validation() -> None:
+    with pytest.raises(ConfigError, match=r"0\.1, 0\.2"):
+        LibraryConfig(rl_values=(0.15,)).validate()
+    with pytest.raises(ConfigError, match="duplicates"):
+        LibraryConfig(rl_values=(0.3, 0.3)).validate()
+
+
+def test_small_library_converges_and_is_reproducible() -> None:
+    dmp = DMP()
+    lib_cfg = LibraryConfig(rl_values=(0.3, 0.9), target_height=0.045)
+    a = build_library(dmp, PI2Config(), lib_cfg, np.random.default_rng(5))
+    b = build_library(dmp, PI2Config(), lib_cfg, np.random.default_rng(5))
+    assert [r.status for r in a.runs] == [RunStatus.CONVERGED] * 2
+    ds = a.dataset
+    assert ds.n_samples == sum(r.n_updates for r in a.runs)
+    assert np.array_equal(ds.weights, b.dataset.weights)
+    for i, run in enumerate(a.runs):
+        mask = ds.run == i
+        assert np.array_equal(ds.update[mask], np.arange(1, run.n_updates + 1))
+        assert run.final_rc * dmp.config.demo_length > 0.045
+        assert run.final_goal_error < 1e-3
+    assert set(np.unique(ds.rl)) == {0.3, 0.9}
+
+
+def test_update_cap_is_reported() -> None:
+    lib = build_library(
+        DMP(),
+        PI2Config(max_updates=5),
+        LibraryConfig(rl_values=(0.5,)),
+        np.random.default_rng(0),
+    )
+    assert lib.runs[0].status is RunStatus.MAX_UPDATES
+    assert lib.runs[0].n_updates == 5
