@@ -23,6 +23,7 @@ compute is the sum of every stage except ``execute``; task planning is the plann
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -423,6 +424,7 @@ class DmpTampSolver:
         state: dict[str, Cell] = dict(task.start)
         i_action = 0
         queue = list(plan)
+        last_obs: Any = None
         while queue:
             action = queue.pop(0)
             expected = simulate_plan(state, [action])
@@ -432,7 +434,9 @@ class DmpTampSolver:
             replan = False
             for i_attempt in range(ex.max_attempts):
                 with timer("observe"):
-                    obs = world.observe()
+                    # nothing moved since the last check: its observation is the current one
+                    obs = last_obs if last_obs is not None else world.observe()
+                    last_obs = None
                     yaw_now = world.tip_yaw()
                 attempt: dict[str, Any] = {"attempt": i_attempt + 1}
                 if obs.held != action.cube:
@@ -447,7 +451,11 @@ class DmpTampSolver:
                         counters["retries"] += 1
                         continue
                     with timer("observe"):
-                        obs = world.observe()
+                        # the other cubes were observed before the pick (the check after the
+                        # place catches any that moved); the tip and joints are read afresh
+                        obs = dataclasses.replace(
+                            obs, tip=world.tip_position(), q=world.q, held=world.held
+                        )
                         yaw_now = world.tip_yaw()
                 place, yaw_now = self._place(
                     world, obs, action.cube, action.to_cell, yaw_now, timer, rng
@@ -455,6 +463,7 @@ class DmpTampSolver:
                 attempt["place"] = place.to_dict()
                 with timer("check"):
                     obs = world.observe()
+                    last_obs = obs
                     observed = {
                         name: cell for cell, name in obs.occupancy.items() if name is not None
                     }
@@ -529,7 +538,7 @@ class DmpTampSolver:
                 f"action {i_action - 1} ({action.cube} {action.from_cell}->{action.to_cell}) "
                 f"failed after {len(attempts)} attempt(s)",
             )
-        final = world.observe()
+        final = last_obs if last_obs is not None else world.observe()
         occupied = {name: cell for cell, name in final.occupancy.items() if name is not None}
         if not _goal_holds(task, occupied):
             return finish(
