@@ -48,9 +48,16 @@ def test_malformed_task_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 def test_free_names_partial_goal(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["plan", "--domain", str(PDDL / "cube_world_untyped.pddl"),
-                 "--problem", str(PDDL / "kitchen_shelf.pddl")])  # fmt: skip
-    out = capsys.readouterr().out
-    assert code == 0 and "solved, 3 actions" in out and "(pickplace" in out
+                 "--problem", str(PDDL / "kitchen_shelf.pddl"), "--json"])  # fmt: skip
+    record = json.loads(capsys.readouterr().out)
+    assert code == 0 and record["status"] == "solved"
+    assert set(record["cells"]) == {"shelf-left", "shelf-right", "counter", "sink"}
+    where = {"mug": "shelf-left", "bowl": "shelf-right", "cup": "counter"}
+    for mv in record["moves"]:  # replay by PDDL names
+        assert where[mv["cube"]] == mv["from"] and mv["to"] not in where.values()
+        where[mv["cube"]] = mv["to"]
+    assert where["bowl"] == "shelf-left" and where["mug"] == "shelf-right"
+    assert "sink" not in where.values()
 
 
 def test_random_task(capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,5 +1,7 @@
 """The bitmask STRIPS form and its FF heuristic: agreement with pyperplan, generality."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pyperplan.grounding import ground
@@ -10,33 +12,9 @@ from dmptamp.symbolic.planner import _pyperplan_parse
 from dmptamp.symbolic.search import SearchOutcome
 from dmptamp.symbolic.strips import FFHeuristic, StripsTask, lazy_gbfs_ff
 
-BLOCKS_DOMAIN = """
-(define (domain blocks)
-  (:requirements :strips :typing)
-  (:types block)
-  (:predicates (on ?x - block ?y - block) (ontable ?x - block) (clear ?x - block)
-               (handempty) (holding ?x - block))
-  (:action pick-up :parameters (?x - block)
-    :precondition (and (clear ?x) (ontable ?x) (handempty))
-    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
-  (:action put-down :parameters (?x - block)
-    :precondition (holding ?x)
-    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
-  (:action stack :parameters (?x - block ?y - block)
-    :precondition (and (holding ?x) (clear ?y))
-    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
-  (:action unstack :parameters (?x - block ?y - block)
-    :precondition (and (on ?x ?y) (clear ?x) (handempty))
-    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))
-"""
-
-BLOCKS_PROBLEM = """
-(define (problem tower4) (:domain blocks)
-  (:objects a b c d - block)
-  (:init (clear a) (clear b) (clear c) (clear d) (ontable a) (ontable b) (ontable c)
-         (ontable d) (handempty))
-  (:goal (and (on d c) (on c b) (on b a))))
-"""
+PDDL = Path(__file__).parents[2] / "examples" / "pddl"
+BLOCKS_DOMAIN = (PDDL / "blocksworld_domain.pddl").read_text()
+BLOCKS_PROBLEM = (PDDL / "blocksworld_tower4.pddl").read_text()
 
 
 def _strips(seed: int) -> tuple[StripsTask, object]:

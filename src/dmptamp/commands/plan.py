@@ -54,8 +54,16 @@ def _read(path: str, what: str) -> str:
 def run(args: argparse.Namespace) -> int:
     """Plan, print the plan (or JSON), write ``--out`` files; return the exit code."""
     from dmptamp.io import atomic_directory, to_json
-    from dmptamp.symbolic import PlanStatus, load_task_file, plan_pddl, plan_task, random_task
+    from dmptamp.symbolic import (
+        PlanStatus,
+        load_task_file,
+        plan_pddl,
+        plan_task,
+        random_task,
+        read_pddl,
+    )
     from dmptamp.symbolic.pddl import DOMAIN_PDDL, plan_text, problem_pddl
+    from dmptamp.symbolic.reader import cube_world_view
 
     chosen = [n for n in ("task", "random", "domain") if getattr(args, n) is not None]
     if args.problem is not None and args.domain is None:
@@ -66,10 +74,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give exactly one of --task FILE, --random SEED, --domain/--problem")
 
     task = None
+    view = None
     if args.domain is not None:
         domain_text = _read(args.domain, "domain")
         problem_text = _read(args.problem, "problem")
-        result = plan_pddl(domain_text, problem_text, args.mode, args.timeout, args.engine)
+        parsed = read_pddl(domain_text, problem_text)
+        view = cube_world_view(parsed)
+        result = plan_pddl(
+            domain_text, problem_text, args.mode, args.timeout, args.engine, parsed=parsed
+        )
         label = Path(args.problem).name
     else:
         if args.task is not None:
@@ -84,6 +97,11 @@ def run(args: argparse.Namespace) -> int:
         label = task.name
 
     record = {"source": label, **result.to_dict()}
+    moves = None
+    if view is not None:  # a cube-world problem by PDDL names: (pickplace ?from ?to ?cube)
+        moves = [{"cube": s[3], "from": s[1], "to": s[2]} for s in result.steps if len(s) == 4]
+        record["moves"] = moves
+        record["cells"] = list(view.cells)
     if args.out is not None:
         with atomic_directory(args.out) as staging:
             (staging / "domain.pddl").write_text(domain_text, encoding="utf-8")
@@ -104,6 +122,9 @@ def run(args: argparse.Namespace) -> int:
         if task is not None:
             for i, a in enumerate(result.actions, start=1):
                 print(f"{i:3d}  pickplace {a.cube:<8} {a.from_cell} -> {a.to_cell}")
+        elif moves is not None and len(moves) == len(result.steps):
+            for i, mv in enumerate(moves, start=1):
+                print(f"{i:3d}  pickplace {mv['cube']:<8} {mv['from']} -> {mv['to']}")
         else:
             for i, step in enumerate(result.steps, start=1):
                 print(f"{i:3d}  ({' '.join(step)})")

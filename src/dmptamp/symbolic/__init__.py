@@ -34,6 +34,7 @@ from dmptamp.symbolic.planner import (
     plan_task,
     read_pddl,
 )
+from dmptamp.symbolic.reader import CubeWorldProblem, cube_world_view
 from dmptamp.symbolic.task import Cell, PickPlace, Task, TaskError
 from dmptamp.symbolic.taskfile import TaskFile, TaskFileError, load_task_file, task_file_text
 from dmptamp.symbolic.validate import PlanValidationError, simulate_plan, validate_plan
@@ -42,6 +43,7 @@ __all__ = [
     "ENGINES",
     "MODES",
     "Cell",
+    "CubeWorldProblem",
     "PddlError",
     "PickPlace",
     "PlanResult",
@@ -51,6 +53,7 @@ __all__ = [
     "TaskError",
     "TaskFile",
     "TaskFileError",
+    "cube_world_view",
     "load_task_file",
     "max_plan_length",
     "optimal_plan_length",

@@ -438,6 +438,7 @@ def plan_pddl(
     mode: Mode | str = "satisficing",
     timeout: float | None = 10.0,
     engine: str = "auto",
+    parsed: Any = None,
 ) -> PlanResult:
     """Solve a plain PDDL problem (any STRIPS domain the engines accept, e.g. the cube world
     written by others with freely named objects and partial goals).
@@ -450,6 +451,8 @@ def plan_pddl(
         mode: ``"satisficing"`` or ``"optimal"``.
         timeout: Wall-clock limit [s], or None.
         engine: ``"auto"``, ``"pyperplan"`` or ``"fast-downward"``.
+        parsed: The unified-planning problem of the two texts if the caller has read it
+            already (:func:`read_pddl`), else None.
 
     Returns:
         A :class:`PlanResult` with ``steps`` (``actions`` stays empty: objects need not be
@@ -461,7 +464,7 @@ def plan_pddl(
     _check_args(mode, engine, timeout)
     t0 = time.perf_counter()
     deadline = None if timeout is None else t0 + timeout
-    problem = read_pddl(domain_text, problem_text)
+    problem = read_pddl(domain_text, problem_text) if parsed is None else parsed
     strips = _pyperplan_supports(problem)
     if engine == "pyperplan" and not strips:
         raise PddlError(
