@@ -23,8 +23,9 @@ def test_task_file_plan_and_out_dir(tmp_path: Path, capsys: pytest.CaptureFixtur
     actions = [PickPlace(a["cube"], tuple(a["from"]), tuple(a["to"])) for a in record["actions"]]
     validate_plan(task, actions)
     assert sorted(p.name for p in out.iterdir()) == [
-        "domain.pddl", "plan.json", "plan.txt", "problem.pddl"
+        "domain.pddl", "plan.json", "plan.txt", "problem.pddl", "task.toml"
     ]  # fmt: skip
+    assert load_task_file(out / "task.toml").task == task
     assert len((out / "plan.txt").read_text().splitlines()) == len(actions) + 1
     # the written PDDL solves again through the --domain/--problem path, to the same length
     code = main(["plan", "--domain", str(out / "domain.pddl"), "--problem",

@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dmptamp.errors import InputError, RegistryError
 from dmptamp.symbolic import (
@@ -134,3 +136,27 @@ def test_written_pddl_equals_the_up_model() -> None:
             ]
         )
         assert validator.validate(built, moved).status.name == "VALID"
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(1, 4),
+    st.integers(1, 4),
+    st.data(),
+)
+def test_any_consistent_task_gets_a_valid_plan_or_a_proof(n_rows: int, n_cols: int, data) -> None:
+    n_cells = n_rows * n_cols
+    n_cubes = data.draw(st.integers(0, n_cells))
+    seed = data.draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    task = random_task(rng, n_rows, n_cols, n_cubes)
+    keep = data.draw(st.lists(st.sampled_from(task.cubes), unique=True)) if n_cubes else []
+    partial = dataclasses.replace(task, goal={k: task.goal[k] for k in keep}, empty_goal_cells=())
+    for t in (task, partial):
+        res = plan_task(t, engine="pyperplan")
+        if res.status is PlanStatus.SOLVED:
+            validate_plan(t, res.actions)
+        else:
+            # the only unsolvable consistent tasks: no free cell and something must move
+            assert res.status is PlanStatus.UNSOLVABLE
+            assert n_cubes == n_cells and not t.goal_satisfied(t.start)

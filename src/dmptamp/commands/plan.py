@@ -1,7 +1,8 @@
 """``dmptamp plan``: solve a cube-world task file, a random task, or plain PDDL files.
 
 * ``--task FILE`` plans a task file (see :mod:`dmptamp.symbolic.taskfile`); ``--out DIR`` writes
-  the PDDL it solved (``domain.pddl``, ``problem.pddl``) and the plan (``plan.txt``, ``plan.json``).
+  the PDDL it solved (``domain.pddl``, ``problem.pddl``), the task (``task.toml``) and the plan
+  (``plan.txt``, ``plan.json``).
 * ``--random SEED`` plans a random SPEC §2 task (``--rows``, ``--cols``, ``--cubes``).
 * ``--domain D.pddl --problem P.pddl`` solves a PDDL problem written elsewhere (objects named
   freely, partial goals); the plan is validated with unified-planning's ``PlanValidator``.
@@ -61,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         plan_task,
         random_task,
         read_pddl,
+        task_file_text,
     )
     from dmptamp.symbolic.pddl import DOMAIN_PDDL, plan_text, problem_pddl
     from dmptamp.symbolic.reader import cube_world_view
@@ -106,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
         with atomic_directory(args.out) as staging:
             (staging / "domain.pddl").write_text(domain_text, encoding="utf-8")
             (staging / "problem.pddl").write_text(problem_text, encoding="utf-8")
+            if task is not None:
+                (staging / "task.toml").write_text(task_file_text(task), encoding="utf-8")
             if result.solved:
                 (staging / "plan.txt").write_text(plan_text(result.steps), encoding="utf-8")
             (staging / "plan.json").write_text(to_json(record), encoding="utf-8")
