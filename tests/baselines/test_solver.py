@@ -1,0 +1,66 @@
+"""The IDTMP-style solver on the real MuJoCo scene: plans, refines, executes, reaches the goal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmptamp.baselines.idtmp.config import IdtmpConfig
+from dmptamp.baselines.idtmp.solver import IdtmpSolver
+from dmptamp.errors import ConfigError
+from dmptamp.symbolic import task_with_plan_length
+from dmptamp.symbolic.task import Task
+from dmptamp.tamp.interface import SolveStatus
+
+
+def _world(task: Task):  # type: ignore[no-untyped-def]
+    from dmptamp.sim import SceneConfig, World
+
+    return World(SceneConfig.from_cells(task.n_rows, task.n_cols, dict(task.start)))
+
+
+@pytest.mark.parametrize("n_moves", [2, 3])
+def test_solves_and_the_observed_state_is_the_goal(n_moves: int) -> None:
+    task = task_with_plan_length(np.random.default_rng([1, n_moves]), n_moves)
+    world = _world(task)
+    result = IdtmpSolver().solve(task, world, np.random.default_rng(0))
+    assert result.status is SolveStatus.SUCCESS, result.actions
+    assert len(result.plan) == n_moves  # shortest plan
+    seen = {name: cell for cell, name in world.observe().occupancy.items() if name is not None}
+    assert seen == dict(task.goal)
+    c = result.counters
+    assert c["smt_checks"] == n_moves  # one check per horizon 1..n, no cuts needed
+    assert c["motion_queries"] == 2 * n_moves  # one RRT-Connect query per pick and per place
+    assert c["refined_actions"] == n_moves and c["failed_actions"] == 0
+    t = result.timing
+    assert min(t.task_s, t.motion_s, t.integration_s, t.execution_s) >= 0
+    assert t.search_s is not None and t.search_s <= t.task_s
+    assert all(a["status"] == "success" for a in result.actions)
+
+
+def test_time_limit_is_a_timeout_not_an_exception() -> None:
+    task = task_with_plan_length(np.random.default_rng(3), 8)
+    result = IdtmpSolver(IdtmpConfig(time_limit_s=0.05)).solve(
+        task, _world(task), np.random.default_rng(0)
+    )
+    assert result.status is SolveStatus.TIMEOUT
+
+
+def test_failed_refinement_is_cut_and_reported() -> None:
+    task = task_with_plan_length(np.random.default_rng(5), 1)
+    world = _world(task)
+    before = world.observe().occupancy
+    # an approach point 2 m above the cube is out of reach: IK fails for every candidate
+    solver = IdtmpSolver(IdtmpConfig(approach_height=2.0, max_horizon=1, ik_restarts=1))
+    result = solver.solve(task, world, np.random.default_rng(0))
+    assert result.status is SolveStatus.MOTION_FAILED
+    assert result.counters["smt_cuts"] == 1 and result.counters["failed_actions"] == 1
+    assert result.actions[0]["status"].startswith("pick ik_failed")
+    assert world.observe().occupancy == before
+
+
+def test_bad_config_is_rejected() -> None:
+    with pytest.raises(ConfigError, match="motion_timeout_s"):
+        IdtmpConfig(motion_timeout_s=0.0)
+    with pytest.raises(ConfigError, match="n_approach"):
+        IdtmpConfig(n_approach=1)
