@@ -64,3 +64,31 @@ def test_bad_config_is_rejected() -> None:
         IdtmpConfig(motion_timeout_s=0.0)
     with pytest.raises(ConfigError, match="n_approach"):
         IdtmpConfig(n_approach=1)
+
+
+class _FailFirstCheckOfSecondAction(IdtmpSolver):
+    """The real solver, except that the first refinement of a plan's second action is declared
+    failed after it ran (as a failed post-place check would be): exercises cut, restore, cache."""
+
+    calls = 0
+
+    def _refine_action(self, world, action, expected, yaw_now, rng, clock, deadline):  # type: ignore[no-untyped-def]
+        ok, yaw, record = super()._refine_action(
+            world, action, expected, yaw_now, rng, clock, deadline
+        )
+        self.calls += 1
+        if self.calls == 2:
+            record["status"] = "check: declared failed by the test"
+            return False, yaw_now, record
+        return ok, yaw, record
+
+
+def test_failure_after_execution_restores_the_cached_prefix() -> None:
+    task = task_with_plan_length(np.random.default_rng([1, 3]), 3)
+    world = _world(task)
+    result = _FailFirstCheckOfSecondAction().solve(task, world, np.random.default_rng(0))
+    assert result.status is SolveStatus.SUCCESS
+    c = result.counters
+    assert c["smt_cuts"] == 1 and c["failed_actions"] == 1 and c["candidate_plans"] >= 2
+    seen = {name: cell for cell, name in world.observe().occupancy.items() if name is not None}
+    assert seen == dict(task.goal)  # the undone second action did not leave its cube behind

@@ -292,7 +292,7 @@ class IdtmpSolver:
         cache: dict[tuple[PickPlace, ...], _Refined] = {
             (): _Refined(world.snapshot(), _grasp_yaw(0.0))
         }
-        at: tuple[PickPlace, ...] = ()  # the prefix the world is in now
+        at: tuple[PickPlace, ...] | None = ()  # the prefix the world is in (None: neither)
         plan: tuple[PickPlace, ...] = ()
         status = SolveStatus.TIMEOUT
         message = ""
@@ -316,7 +316,7 @@ class IdtmpSolver:
             n_cached = max(i for i in range(len(plan) + 1) if plan[:i] in cache)
             if plan[:n_cached] != at:
                 world.restore(cache[plan[:n_cached]].snapshot)
-                at = plan[:n_cached]
+            at = plan[:n_cached]
             clock.counters["cache_hits"] += int(n_cached > 0)
             yaw = cache[at].yaw
             states = _states_along(task, plan)
@@ -329,6 +329,7 @@ class IdtmpSolver:
                 records.append(record)
                 if not ok:
                     failed_at = i
+                    at = None  # the failed attempt may have moved things: restore next time
                     break
                 clock.counters["refined_actions"] += 1
                 at = plan[: i + 1]
