@@ -236,6 +236,49 @@ class SceneConfig:
                     raise SceneError(f"cubes {a.name} and {b.name} overlap")
 
 
+def generalisation_config(
+    rng: np.random.Generator,
+    cube_cells: Mapping[str, tuple[int, int]] | None = None,
+    *,
+    n_rows: int = 3,
+    n_cols: int = 3,
+    h_cube: float = 0.04,
+    pitch_x: float = 0.10,
+    pitch_y: float = 0.15,
+) -> SceneConfig:
+    """A scene of the generalisation experiment (SPEC §9): random block size and cell noise.
+
+    Draws Ĥ ∈ [0.8, 2.8]·h_cube and L̂ ∈ [0.6, 1.2]·h_cube (the same for every cube) and a noise
+    e_v per cell and axis, uniform in ±(v_X/2 − L̂ − 0.001).
+
+    Args:
+        rng: Random generator.
+        cube_cells: Cube -> cell; default ``cube1``..``cube8`` row-major (SPEC §2).
+        n_rows: Grid rows.
+        n_cols: Grid columns.
+        h_cube: Standard cube edge [m].
+        pitch_x: v_X [m].
+        pitch_y: v_Y [m].
+    """
+    if cube_cells is None:
+        cells = [(r, c) for r in range(n_rows) for c in range(n_cols)][: n_rows * n_cols - 1]
+        cube_cells = {f"cube{i + 1}": cell for i, cell in enumerate(cells)}
+    height = float(rng.uniform(0.8, 2.8)) * h_cube
+    size = float(rng.uniform(0.6, 1.2)) * h_cube
+    bound = max(0.0, pitch_x / 2 - size - 0.001)
+    offsets = rng.uniform(-bound, bound, (n_rows, n_cols, 2))
+    return SceneConfig.from_cells(
+        n_rows,
+        n_cols,
+        cube_cells,
+        cube_size=size,
+        cube_height=height,
+        pitch_x=pitch_x,
+        pitch_y=pitch_y,
+        cell_offsets=offsets,
+    )
+
+
 def footprint(centre: np.ndarray, yaw: float, size: float) -> np.ndarray:
     """Corners of a square footprint seen from above.
 

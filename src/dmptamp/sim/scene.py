@@ -138,10 +138,16 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
     cx = float(corners[:, 0].mean())
     world.add_camera(
         name="overview",
-        pos=[cx + 0.25, -1.0, z0 + 0.55],
+        pos=[cx + 0.3, -0.8, z0 + 0.5],
         xyaxes=[1.0, 0.25, 0.0, -0.1, 0.4, 0.9],
     )
-    world.add_camera(name="side", pos=[cx, -0.9, z0 + 0.12], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.1, 1.0])
+    # profile of the grid's last column, seen from +Y: arches along X show their shape
+    y_edge = float(corners[:, 1].max())
+    world.add_camera(
+        name="side",
+        pos=[cx + 0.05, y_edge + 0.55, z0 + 0.22],
+        xyaxes=[-1.0, 0.0, 0.0, 0.0, -0.3, 1.0],
+    )
     world.add_camera(name="top", pos=[cx, 0.0, z0 + 1.3], xyaxes=[0.0, 1.0, 0.0, -1.0, 0.0, 0.0])
 
     # The robot, mounted at the origin on the table top.

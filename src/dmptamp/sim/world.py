@@ -304,6 +304,7 @@ class World:
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._mink: Any = None
         self._proxy_cube: str | None = None
+        self._lift_xy: np.ndarray | None = None
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)
@@ -443,6 +444,11 @@ class World:
     def tip_position(self) -> np.ndarray:
         """The TCP (between the pads, where a grasped cube's centre sits), shape (3,) [m]."""
         return np.array(self.data.site_xpos[self._tcp])
+
+    def tip_yaw(self) -> float:
+        """Current yaw of the gripper's closing axis from world Y about world Z [rad]."""
+        x = self.data.site_xmat[self._flange].reshape(3, 3)[:, 0]  # the closing axis
+        return float(math.atan2(-x[0], x[1]))
 
     def flange_targets(self, tips: np.ndarray, yaws: np.ndarray) -> np.ndarray:
         """Flange poses for top-down TCP targets.
@@ -619,10 +625,12 @@ class World:
                 cube = d.xpos[self._cube_body[pick_target]]
                 if np.hypot(*(tip[:2] - cube[:2])) < 0.015:
                     continue  # closing around the cube to be grasped
-            if place_cell is not None and g1 == self._proxy and g2 == self._table:
+            if g1 == self._proxy and g2 == self._table:
                 xy = d.geom_xpos[self._proxy][:2]
                 half = self.cell_square_side / 2 + 0.005
-                if (np.abs(xy - self.cell_centre(place_cell)) <= half).all():
+                if self._lift_xy is not None and (np.abs(xy - self._lift_xy) <= half).all():
+                    continue  # lifting the held cube off the table where it stood
+                if place_cell is not None and (np.abs(xy - self.cell_centre(place_cell)) <= half).all():
                     continue  # setting the held cube down in its target cell
             return g1, g2
         return None
@@ -698,6 +706,12 @@ class World:
         self._sync_checker()
         self._set_proxy(held)
         samples, owners = self._sweep_samples(qs)
+        self._lift_xy = None
+        if held is not None:
+            d = self._check_data
+            d.qpos[self._arm_qpos] = qs[0]
+            mujoco.mj_kinematics(self._check_model, d)
+            self._lift_xy = np.array(d.geom_xpos[self._proxy][:2])
         for k in range(len(samples)):
             hit = self._check_config(samples[k], pick_target, place_cell)
             if hit is not None:
@@ -727,6 +741,7 @@ class World:
         q = np.asarray(q, dtype=float)
         if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
             return False
+        self._lift_xy = None
         return self._check_config(q, None, None) is None
 
     # -- execution ----------------------------------------------------------------------------
@@ -996,13 +1011,17 @@ class World:
     @contextlib.contextmanager
     def record(
         self,
-        path_mp4: str | Path,
+        path_mp4: str | Path | None,
         camera: str = "overview",
         fps: int = 30,
         width: int = 480,
         height: int = 360,
     ) -> Iterator[_Recorder]:
-        """Record every simulated step inside the ``with`` block to an MP4 (simulated time)."""
+        """Record the simulation inside the ``with`` block to an MP4 at ``fps`` of simulated time.
+
+        With ``path_mp4=None`` the frames are only kept in the recorder (``rec.frames``,
+        ``rec.times``).
+        """
         rec = _Recorder(camera, fps, width, height)
         self._recorder = rec
         try:
@@ -1011,9 +1030,9 @@ class World:
             self._recorder = None
             from dmptamp.sim.render import write_mp4
 
-            if rec.frames:
+            if path_mp4 is not None and rec.frames:
                 write_mp4(Path(path_mp4), rec.frames, fps)
-            else:
+            elif path_mp4 is not None:
                 log.warning("no frames recorded for %s", path_mp4)
 
 
@@ -1024,11 +1043,13 @@ class _Recorder:
     width: int
     height: int
     frames: list[np.ndarray] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
     next_t: float = -1.0
 
     def maybe_capture(self, world: World, t: float) -> None:
         if t + 1e-9 >= self.next_t:
             self.frames.append(world.render_array(self.camera, self.width, self.height))
+            self.times.append(t)
             self.next_t = t + 1.0 / self.fps
 
 

@@ -1,0 +1,34 @@
+"""A cube goes over a row of others to the far cell with a fixed arch: real physics end to end."""
+
+import numpy as np
+import pytest
+
+from dmptamp.sim import SceneConfig, Status, World
+from dmptamp.sim.config import generalisation_config
+from dmptamp.sim.motions import transfer
+
+
+def _check_transfer(cfg: SceneConfig) -> None:
+    world = World(cfg)
+    before = world.observe()
+    result = transfer(world, "cube3", (2, 2))  # from (0, 2) over cube6 in (1, 2)
+    assert result.status is Status.SUCCESS, result
+    after = world.observe()
+    assert after.occupancy[(2, 2)] == "cube3"
+    assert after.occupancy[(0, 2)] is None
+    assert after.held is None
+    assert after.partial == ()
+    for name in world.cube_names:
+        if name != "cube3":
+            moved = np.linalg.norm(after.cubes[name].pos - before.cubes[name].pos)
+            assert moved < 0.002, (name, moved)
+
+
+def test_arch_over_row_default_scene() -> None:
+    _check_transfer(SceneConfig())
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_arch_over_row_generalisation_scenes(seed: int) -> None:
+    # block sizes L̂ 0.030..0.048 m, heights Ĥ 0.039..0.107 m, cells moved by e_v
+    _check_transfer(generalisation_config(np.random.default_rng(seed)))
