@@ -30,7 +30,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
 
-    cfg = SceneConfig() if args.seed is None else generalisation_config(np.random.default_rng(args.seed))
+    if args.seed is None:
+        cfg = SceneConfig()
+    else:
+        cfg = generalisation_config(np.random.default_rng(args.seed))
     world = World(cfg)
     args.out.mkdir(parents=True, exist_ok=True)
     before = world.observe()

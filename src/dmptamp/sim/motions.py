@@ -30,7 +30,8 @@ def arch_path(start: np.ndarray, goal: np.ndarray, height: float, n: int = 200) 
     """
     s = np.linspace(0.0, 1.0, n)
     u = 10 * s**3 - 15 * s**4 + 6 * s**5  # minimum-jerk timing
-    path = np.asarray(start, float) + (np.asarray(goal, float) - np.asarray(start, float)) * u[:, None]
+    a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    path = a + (b - a) * u[:, None]
     path[:, 2] += height * np.sin(np.pi * u) ** 0.25
     return path
 

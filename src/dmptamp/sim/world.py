@@ -630,7 +630,8 @@ class World:
                 half = self.cell_square_side / 2 + 0.005
                 if self._lift_xy is not None and (np.abs(xy - self._lift_xy) <= half).all():
                     continue  # lifting the held cube off the table where it stood
-                if place_cell is not None and (np.abs(xy - self.cell_centre(place_cell)) <= half).all():
+                target = None if place_cell is None else self.cell_centre(place_cell)
+                if target is not None and (np.abs(xy - target) <= half).all():
                     continue  # setting the held cube down in its target cell
             return g1, g2
         return None
