@@ -142,3 +142,17 @@ def test_update_cap_is_reported() -> None:
     )
     assert lib.runs[0].status is RunStatus.MAX_UPDATES
     assert lib.runs[0].n_updates == 5
+
+
+def test_cost_fast_path_equals_general_path() -> None:
+    rng = np.random.default_rng(2)
+    xs = np.sort(rng.uniform(-0.01, 0.16, (6, 200)), axis=1)
+    zs = rng.uniform(0, 0.1, (6, 200))
+    cps = np.array([0.05, 0.1])
+    fast = shape_cost(xs, zs, 0.001, 0.15, cps)
+    general = shape_cost(xs[None], zs[None], 0.001, 0.15, cps[None, None])
+    for name in ("cost", "height", "goal_error", "scope"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(general, name)[0], atol=1e-15)
+    # scope = −Σ min(0, m + x) − Σ min(0, m + l − x)
+    ref = -np.minimum(0, 0.001 + xs).sum(1) - np.minimum(0, 0.001 + 0.15 - xs).sum(1)
+    np.testing.assert_allclose(fast.scope, ref, atol=1e-15)

@@ -71,7 +71,14 @@ def plot_shapes(result: Any, path: Path) -> None:
     rls = list(policy.trained_rl)
     n_cols = 5
     n_rows = int(np.ceil(len(rls) / n_cols))
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.2 * n_cols, 2.6 * n_rows), squeeze=False)
+    fig, axes = plt.subplots(
+        n_rows,
+        n_cols,
+        figsize=(3.2 * n_cols, 2.4 * n_rows + 0.5),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+    )
     colours = plt.get_cmap("viridis")(np.linspace(0.1, 0.9, levels.size))
     for ax, (i_run, rl) in zip(axes.flat, enumerate(rls), strict=False):
         mask = ds.run == i_run
@@ -98,8 +105,8 @@ def plot_shapes(result: Any, path: Path) -> None:
         + "  [x, z in m]",
         fontsize=10,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.07, top=0.87, wspace=0.08, hspace=0.3)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 

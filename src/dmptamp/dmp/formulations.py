@@ -183,6 +183,7 @@ class DMP:
         self.ts = np.linspace(0.0, self.config.tau, n)
         self.basis_matrix = self.formulation.basis(n, nb)
         self.linear_map = self._build_linear_map()
+        self._stacked = self._build_stacked_map()
 
     @property
     def n_steps(self) -> int:
@@ -206,6 +207,22 @@ class DMP:
         forcing[:, 2:] = self.basis_matrix
         ys, zs = integrate(start, goal, forcing, k, d)
         return LinearMap(ys[:, 0], ys[:, 1], ys[:, 2:], zs[:, 0], zs[:, 1], zs[:, 2:])
+
+    def _build_stacked_map(self) -> np.ndarray:
+        """[ys; yds; ydds] = S @ [y0; g; θᵀMᵀ], S of shape (3 N, n_basis + 2)."""
+        lm = self.linear_map
+        tau = self.config.tau
+        k, d = self.formulation.stiffness, self.formulation.damping
+        pos = np.column_stack([lm.a_y, lm.b_y, lm.g_y])
+        vel = np.column_stack([lm.a_z, lm.b_z, lm.g_z])
+        forcing = np.column_stack(
+            [np.zeros(self.n_steps), np.zeros(self.n_steps), self.basis_matrix]
+        )
+        goal_col = np.zeros_like(pos)
+        goal_col[:, 1] = 1.0
+        # τ² ÿ = −K (y − g) − D z + f
+        acc = (-k * (pos - goal_col) - d * vel + forcing) / tau**2
+        return np.ascontiguousarray(np.vstack([pos, vel / tau, acc]))
 
     def fit(self, demo: Trajectory) -> np.ndarray:
         """Least-squares forcing weights reproducing ``demo`` (in the demonstration's frame).
@@ -270,6 +287,9 @@ class DMP:
     ) -> Trajectory:
         """Roll out one weight matrix with the precomputed linear map (equals :meth:`rollout_step`).
 
+        Positions, velocities and accelerations are all linear in (y0, g, θ M ᵀ), so one
+        (3 N, n_basis + 2) @ (n_basis + 2, 3) product gives the whole trajectory.
+
         Args:
             start: Start y0, shape (3,) [m].
             goal: Goal g, shape (3,) [m].
@@ -279,13 +299,13 @@ class DMP:
         Returns:
             The trajectory (ys of shape (n_steps, 3)).
         """
-        lm = self.linear_map
-        start = np.asarray(start, float)
-        goal = np.asarray(goal, float)
-        wm = weights.T if rotation is None else weights.T @ rotation.T  # (n_basis, 3)
-        ys = lm.a_y[:, None] * start + lm.b_y[:, None] * goal + lm.g_y @ wm
-        zs = lm.a_z[:, None] * start + lm.b_z[:, None] * goal + lm.g_z @ wm
-        return self._trajectory(ys, zs, self.basis_matrix @ wm, goal)
+        coeffs = np.empty((self.n_basis + 2, 3))
+        coeffs[0] = start
+        coeffs[1] = goal
+        coeffs[2:] = weights.T if rotation is None else weights.T @ rotation.T
+        out = self._stacked @ coeffs
+        n = self.n_steps
+        return Trajectory(self.ts, out[:n], out[n : 2 * n], out[2 * n :])
 
     def rollout_batch(
         self,

@@ -90,7 +90,7 @@ class EpisodicOptimizer:
         if samples.shape[:-1] != costs.shape:
             raise ImproveError(f"costs shape {costs.shape} does not match samples {samples.shape}")
         w = self.weights(costs)
-        new = np.einsum("...k,...kp->...p", w, samples)
+        new = (w[..., None, :] @ samples)[..., 0, :]
         decayed = self.sigma * np.sqrt(self.covariance_decay)
         if active is None:
             self.mean = new

@@ -33,6 +33,14 @@ def pi2_weights(costs: np.ndarray, eliteness: float) -> np.ndarray:
         costs are equal.
     """
     costs = np.asarray(costs, float)
+    if costs.ndim == 1:  # the common case, with less numpy overhead
+        lo_1 = costs.min()
+        span_1 = costs.max() - lo_1
+        if span_1 <= 0:
+            return np.full(costs.shape, 1.0 / costs.size)
+        w_1 = np.exp((lo_1 - costs) * (eliteness / span_1))
+        out_1: np.ndarray = w_1 / w_1.sum()
+        return out_1
     lo = costs.min(axis=-1, keepdims=True)
     span = costs.max(axis=-1, keepdims=True) - lo
     safe = np.where(span > 0, span, 1.0)

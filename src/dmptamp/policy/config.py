@@ -26,12 +26,13 @@ class PolicyConfig:
         activation: Hidden activation (thesis: tanh).
         solver: scikit-learn solver (``"adam"`` or ``"lbfgs"``; the thesis's Levenberg–Marquardt
             is not offered by scikit-learn).
-        max_iter: Epochs (adam) or iterations (lbfgs).
+        max_iter: Epochs (adam) or iterations (lbfgs). The thesis's LM ran at most 40 epochs;
+            adam needs more (250 epochs of 18 minibatches: ~2-3 s here).
         learning_rate: Adam's initial step.
         batch_size: Adam's minibatch size.
         alpha: L2 penalty.
-        samples_per_run: Thin every run to this many evenly spaced samples (thesis: 882);
-            0 keeps every sample.
+        samples_per_run: Thin every run to this many evenly spaced samples (thesis: 882, the
+            shortest run's length, so every r_L weighs the same); 0 keeps every sample.
         calibrate: Correct the network's weights at prediction time: a minimum-norm change of the
             X and Z weights that closes the goal exactly, then a scaling of the Z weights that
             makes the measured r_c equal the requested one (DMP is linear in θ_Z, so this is
@@ -41,11 +42,11 @@ class PolicyConfig:
     hidden_units: int = 50
     activation: str = "tanh"
     solver: str = "adam"
-    max_iter: int = 150
-    learning_rate: float = 1e-3
-    batch_size: int = 200
+    max_iter: int = 250
+    learning_rate: float = 3e-3
+    batch_size: int = 500
     alpha: float = 1e-4
-    samples_per_run: int = 0
+    samples_per_run: int = 882
     calibrate: bool = True
 
     def validate(self) -> None:

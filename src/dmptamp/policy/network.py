@@ -46,12 +46,22 @@ class NetworkWeights:
     y_max: np.ndarray
     activation: str
 
+    def __post_init__(self) -> None:
+        # Fold the min-max scalings into the layers once: y = act(x A + a) B + b.
+        in_scale = 2.0 / (self.x_max - self.x_min)
+        out_scale = 0.5 * (self.y_max - self.y_min)
+        fold_a = self.w1 * in_scale[:, None]
+        fold_b = self.b1 - (self.x_min * in_scale + 1.0) @ self.w1
+        object.__setattr__(self, "_a", np.ascontiguousarray(fold_a))
+        object.__setattr__(self, "_a0", fold_b)
+        object.__setattr__(self, "_b", np.ascontiguousarray(self.w2 * out_scale[None, :]))
+        object.__setattr__(self, "_b0", (self.b2 + 1.0) * out_scale + self.y_min)
+        object.__setattr__(self, "_act", _ACTIVATIONS[self.activation])
+
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Outputs for inputs ``x`` of shape (..., n_in) → (..., n_out)."""
-        xs = 2.0 * (x - self.x_min) / (self.x_max - self.x_min) - 1.0
-        hidden = _ACTIVATIONS[self.activation](xs @ self.w1 + self.b1)
-        ys = hidden @ self.w2 + self.b2
-        out: np.ndarray = (ys + 1.0) * 0.5 * (self.y_max - self.y_min) + self.y_min
+        hidden = self._act(x @ self._a + self._a0)  # type: ignore[attr-defined]
+        out: np.ndarray = hidden @ self._b + self._b0  # type: ignore[attr-defined]
         return out
 
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -81,9 +91,9 @@ def fit_network(
     hidden_units: int = 50,
     activation: str = "tanh",
     solver: str = "adam",
-    max_iter: int = 150,
-    learning_rate: float = 1e-3,
-    batch_size: int = 200,
+    max_iter: int = 250,
+    learning_rate: float = 3e-3,
+    batch_size: int = 500,
     alpha: float = 1e-4,
     seed: int = 0,
 ) -> NetworkWeights:
@@ -108,6 +118,7 @@ def fit_network(
 
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.neural_network import MLPRegressor
+    from threadpoolctl import threadpool_limits  # a scikit-learn dependency
 
     x = np.asarray(x, float)
     y = np.asarray(y, float)
@@ -132,7 +143,8 @@ def fit_network(
         random_state=seed,
         shuffle=True,
     )
-    with warnings.catch_warnings():
+    # Tiny matrices: BLAS threads only contend (2 shared cores); one thread is as fast and steadier.
+    with warnings.catch_warnings(), threadpool_limits(1):
         warnings.simplefilter("ignore", ConvergenceWarning)
         net.fit(xs, ys)
     return NetworkWeights(

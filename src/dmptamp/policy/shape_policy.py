@@ -84,14 +84,25 @@ class ShapePolicy:
         self.calibrate = bool(calibrate)
         self.metadata = dict(metadata or {})
         self._demo_start, self._demo_goal = demo_endpoints(dmp_config)
-        # Precomputed pieces of the linear map used by predict/calibration.
+        # Precomputed pieces of the linear map used by the calibration (demo geometry):
+        # x = b l + G θ_X, z = G θ_Z, y_T = b_N l + c·θ. The goal closure θ ← P θ + q (minimum
+        # norm along c) is folded into the maps, so the calibration costs three mat-vecs.
         lm = self.dmp.linear_map
-        self._gt = np.ascontiguousarray(lm.g_y.T)  # (n_basis, n_steps)
-        self._end = lm.g_y[-1].copy()  # response of y_T to θ
-        self._end_sq = float(self._end @ self._end)
-        self._x_base = lm.b_y * dmp_config.demo_length
+        length = dmp_config.demo_length
+        end = lm.g_y[-1]
+        proj = np.eye(nb) - np.outer(end, end) / float(end @ end)
+        self._proj = proj
+        self._shift_x = end * (length - lm.b_y[-1] * length) / float(end @ end)
+        gt = lm.g_y.T  # (n_basis, n_steps)
+        self._proj_gt = np.ascontiguousarray(proj @ gt)  # θ ↦ trajectory after the closure
+        self._proj_g = np.ascontiguousarray(self._proj_gt.T)  # (n_steps, n_basis)
+        self._x_base = lm.b_y * length + self._shift_x @ gt
+        self._proj_block = np.zeros((2 * nb, 2 * nb))
+        self._proj_block[:nb, :nb] = proj
+        self._proj_block[nb:, nb:] = proj
+        self._shift = np.concatenate([self._shift_x, np.zeros(nb)])
         self._checkpoints = {
-            rl: np.array(checkpoint_fractions(rl)) * dmp_config.demo_length for rl in trained_rl
+            rl: np.array(checkpoint_fractions(rl))[:, None] * length for rl in self.trained_rl
         }
 
     @property
@@ -133,23 +144,19 @@ class ShapePolicy:
         """Exact goal closure (minimum-norm) and height scaling on the demonstration geometry."""
         nb = self.n_basis
         length = self.dmp_config.demo_length
-        tx = theta[:nb].copy()
-        tz = theta[nb:].copy()
-        # y_T = b_N l + c·θ_X along X and c·θ_Z along Z: move θ along c to put y_T on the goal.
-        tx += self._end * (length - (self._x_base[-1] + self._end @ tx)) / self._end_sq
-        tz -= self._end * (self._end @ tz) / self._end_sq
         checkpoints = self._checkpoints.get(rl)
         if checkpoints is None:
-            checkpoints = np.array(checkpoint_fractions(rl, exact=False)) * length
-        xs = self._x_base + tx @ self._gt
-        idx = np.abs(xs[None, :] - checkpoints[:, None]).argmin(axis=1)
-        height = float((tz @ self._gt[:, idx]).min())
+            checkpoints = np.array(checkpoint_fractions(rl, exact=False))[:, None] * length
+        xs = self._x_base + theta[:nb] @ self._proj_gt
+        idx = np.abs(xs - checkpoints).argmin(axis=1)
+        height = min((self._proj_g[idx] @ theta[nb:]).tolist())
+        out: np.ndarray = self._proj_block @ theta + self._shift
         target = rc * length
         # z is linear in θ_Z (start and goal at height 0), so scaling θ_Z scales H exactly;
         # only done where both heights are clearly positive and the change is moderate.
         if height > 0.02 * length and target > 0.02 * length and 0.5 < target / height < 2.0:
-            tz *= target / height
-        return np.concatenate([tx, tz])
+            out[nb:] *= target / height
+        return out
 
     def _predict_rl(self, rc: float, rl: float) -> np.ndarray:
         theta: np.ndarray = self.network.predict(np.array([rc, rl]))
@@ -167,7 +174,11 @@ class ShapePolicy:
     def full_weights(self, theta: np.ndarray) -> np.ndarray:
         """The (3, n_basis) weight matrix: X and Z from ``theta``, lateral from the demo."""
         nb = self.n_basis
-        return np.stack([theta[:nb], self.demo_weights[1], theta[nb:]])
+        out = np.empty((3, nb))
+        out[0] = theta[:nb]
+        out[1] = self.demo_weights[1]
+        out[2] = theta[nb:]
+        return out
 
     def rollout(self, rc: float, rl: float, start: np.ndarray, goal: np.ndarray) -> Trajectory:
         """The trajectory for (r_c, r_L) from ``start`` to ``goal`` in world coordinates.

@@ -54,10 +54,16 @@ def shape_cost(
     Returns:
         The cost terms.
     """
-    height = heights_at(xs, zs, np.asarray(checkpoints, float)).min(axis=-1)
+    checkpoints = np.asarray(checkpoints, float)
+    if xs.ndim == 2 and checkpoints.ndim == 1:
+        # Fast path of the PI² loop (a batch of rollouts, one checkpoint pair): flat indexing
+        # instead of take_along_axis.
+        idx = np.abs(xs[:, None, :] - checkpoints[:, None]).argmin(axis=-1)
+        height = zs[np.arange(xs.shape[0])[:, None], idx].min(axis=-1)
+    else:
+        height = heights_at(xs, zs, checkpoints).min(axis=-1)
     goal_error = np.sqrt((length - xs[..., -1]) ** 2 + lateral_end**2 + zs[..., -1] ** 2)
-    scope = -np.minimum(0.0, scope_margin + xs).sum(axis=-1) - np.minimum(
-        0.0, scope_margin + length - xs
-    ).sum(axis=-1)
+    # −Σ min(0, m + x − x0) − Σ min(0, m + g − x) (x0 = 0) = Σ |clip(x, −m, g + m) − x|
+    scope = np.abs(np.clip(xs, -scope_margin, length + scope_margin) - xs).sum(axis=-1)
     cost = -height + goal_weight * goal_error + scope
     return CostTerms(cost=cost, height=height, goal_error=goal_error, scope=scope)

@@ -167,14 +167,21 @@ def run_pi2(
     weights = np.empty((pi2.max_updates, 2 * nb))
     status = RunStatus.MAX_UPDATES
     n = 0
+    # The new mean of update j and the samples of update j + 1 (drawn around it) are rolled out
+    # in one batch: row 0 is the mean, rows 1..K the samples.
+    batch = np.empty((pi2.n_samples + 1, 2 * nb))
+    samples = opt.ask(rng)
+    costs, _, _ = evaluate(samples)
     for n in range(1, pi2.max_updates + 1):
-        samples = opt.ask(rng)
-        costs, _, _ = evaluate(samples)
         mean = opt.tell(samples, costs)
-        _, height, goal_error = evaluate(mean)
-        rc = float(height) / length
+        batch[0] = mean
+        batch[1:] = samples = opt.ask(rng)
+        all_costs, heights, errors = evaluate(batch)
+        costs = all_costs[1:]
+        height, goal_error = float(heights[0]), float(errors[0])
+        rc = height / length
         rcs[n - 1] = rc
-        goal_errors[n - 1] = float(goal_error)
+        goal_errors[n - 1] = goal_error
         weights[n - 1] = mean
         if progress is not None:
             progress(n, rc)

@@ -1,0 +1,126 @@
+"""Benchmark of ``dmptamp train`` (defaults: ten PI² runs to r_c = 1, network fit, checks, plot).
+
+Prints the whole-process wall time (median of several runs; target <= 10 s, thesis 520 s), the
+stage breakdown from train.json, PI² updates per second, an arithmetic floor of one PI² update
+(the multiply-adds it needs at this machine's measured matmul throughput) and how far from it we
+are, and the on-line cost of ``ShapePolicy.predict`` / ``rollout``.
+
+Run: .venv/bin/python benchmarks/bench_train.py [--runs N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+THESIS_TOTAL_S = 520.0  # thesis Table 3.3: demonstration 0.02 s + PI² 241 s + network 279 s
+
+
+def whole_process(n_runs: int) -> tuple[list[float], list[dict]]:
+    """Wall time of ``dmptamp train`` as a fresh process, and each run's train.json."""
+    exe = Path(sys.executable).with_name("dmptamp")
+    walls, summaries = [], []
+    for i in range(n_runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "train"
+            t0 = time.perf_counter()
+            subprocess.run(
+                [str(exe), "train", "--out", str(out), "--no-progress"],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            walls.append(time.perf_counter() - t0)
+            summaries.append(json.loads((out / "train.json").read_text()))
+        print(f"  run {i + 1}: {walls[-1]:.2f} s", flush=True)
+    return walls, summaries
+
+
+def matmul_gflops() -> float:
+    """Sustained double-precision matmul throughput of this machine (one thread's share)."""
+    a = np.random.default_rng(0).standard_normal((400, 400))
+    n = 20
+    t = min(timeit.repeat(lambda: a @ a, number=n, repeat=3)) / n
+    return 2 * 400**3 / t / 1e9
+
+
+def update_floor(gflops: float) -> tuple[float, int]:
+    """Arithmetic floor of one PI² update [s] and its flop count.
+
+    One update rolls out K = 10 samples + the new mean in 2 learned dimensions: 11 x 2 x N x
+    n_basis multiply-adds (N = 200, n_basis = 10), plus the cost (scope sums, checkpoint search,
+    goal error: ~8 flops per step and rollout) and the weighted mean (K x 20).
+    """
+    k, n, nb = 10, 200, 10
+    flops = 2 * (k + 1) * 2 * n * nb + 8 * (k + 1) * n + 2 * k * 2 * nb
+    return flops / (gflops * 1e9), flops
+
+
+def online_costs() -> dict[str, float]:
+    """Median microseconds of predict and rollout of a freshly trained default policy."""
+    from dmptamp.policy import train
+
+    policy = train().policy
+    start, goal = np.array([0.4, -0.1, 0.02]), np.array([0.55, 0.1, 0.02])
+    high = np.array([0.3, 0.0, 0.4])
+    out = {}
+    for name, fn in {
+        "predict": lambda: policy.predict(0.3, 0.5),
+        "rollout (level)": lambda: policy.rollout(0.3, 0.5, start, goal),
+        "rollout (from a higher start)": lambda: policy.rollout(0.3, 0.5, high, goal),
+    }.items():
+        n = 2000
+        out[name] = statistics.median(timeit.repeat(fn, number=n, repeat=7)) / n * 1e6
+    return out
+
+
+def main() -> None:
+    """Run the benchmark and print its figures."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--runs", type=int, default=5, help="whole-process runs (default 5)")
+    args = parser.parse_args()
+
+    print(f"dmptamp train (defaults) as a whole process, {args.runs} runs:")
+    walls, summaries = whole_process(args.runs)
+    med = statistics.median(walls)
+    print(f"  median {med:.2f} s (min {min(walls):.2f}, max {max(walls):.2f}); target <= 10 s")
+    print(f"  thesis {THESIS_TOTAL_S:.0f} s -> {THESIS_TOTAL_S / med:.0f}x faster")
+
+    print("stage breakdown (median over runs, in-process seconds):")
+    for key in ("demonstration", "pi2", "policy", "total"):
+        values = [s["seconds"][key] for s in summaries]
+        print(f"  {key:<14} {statistics.median(values):8.3f} s")
+    overhead = med - statistics.median(s["seconds"]["total"] for s in summaries)
+    print(f"  {'rest':<14} {overhead:8.3f} s (imports, checks written, plot, files)")
+
+    updates = summaries[0]["updates_per_run"]
+    n_updates = sum(updates)
+    pi2_s = statistics.median(s["seconds"]["pi2"] for s in summaries)
+    per_update = pi2_s / n_updates
+    print(f"PI² updates per run: {updates} (thesis {summaries[0]['thesis_updates_per_run']})")
+    print(
+        f"PI² updates: {n_updates} in {pi2_s:.3f} s = {n_updates / pi2_s:,.0f} updates/s "
+        f"({per_update * 1e6:.1f} us per update, 11 rollouts each)"
+    )
+    gflops = matmul_gflops()
+    floor, flops = update_floor(gflops)
+    print(
+        f"floor: {flops:,} flops per update at {gflops:.1f} GFLOP/s (400x400 matmul) = "
+        f"{floor * 1e6:.2f} us -> measured is {per_update / floor:.0f}x the arithmetic floor "
+        "(the rest is numpy call overhead on tiny arrays)"
+    )
+    print("on-line cost of the policy (median):")
+    for name, us in online_costs().items():
+        print(f"  {name:<30} {us:7.1f} us")
+
+
+if __name__ == "__main__":
+    main()
