@@ -4,9 +4,11 @@ Prints medians of the whole planner call (model, parsing, grounding, search, val
 the search alone as each engine reports it, for
 
 1. 3x3 grid, 8 cubes, random SPEC §2 tasks: every engine x mode (the target: whole call <= 50 ms);
-2. the in-process engine's satisficing searches: eager GBFS and lazy GBFS with preferred
+2. the in-process engine's searches: satisficing: eager GBFS and lazy GBFS with preferred
    operators on pyperplan's hFF, and lazy GBFS on the bitmask form with the vectorised hFF
-   (dmptamp.symbolic.strips, the default): time, evaluations, excess length over the optimum;
+   (dmptamp.symbolic.strips, the default); optimal: eager A* with pyperplan's LM-cut and A*
+   with deferred evaluation and the vectorised LM-cut (the default): time, evaluations, excess
+   length over the optimum;
 3. growth with optimal plan length 3..12 (3x3, 8 cubes), satisficing and optimal;
 4. larger worlds: 4x4 with 15 cubes and 5x5 with 24 cubes (one free cell).
 
@@ -79,6 +81,12 @@ def main() -> None:
         print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
               f"evaluations {r['evals']:5.0f}  excess length {r['excess']:.2f}")  # fmt: skip
     planner.SATISFICING_SEARCH = "lazy-gbfs-ff"
+    for search in ("astar", "astar-lmcut"):
+        planner.OPTIMAL_SEARCH = search
+        r = run(tasks, "optimal", "pyperplan")
+        print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
+              f"evaluations {r['evals']:5.0f}  (optimal mode)")  # fmt: skip
+    planner.OPTIMAL_SEARCH = "astar-lmcut"
 
     print("\n== 3. growth with optimal plan length (3x3, 8 cubes), median of whole call [ms]")
     per = 3 if quick else 5

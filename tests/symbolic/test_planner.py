@@ -121,7 +121,9 @@ def test_written_pddl_equals_the_up_model() -> None:
     parsed = PDDLReader().parse_problem_string(DOMAIN_PDDL, problem_pddl(task))
     built = up_problem(task)
     with OneshotPlanner(name="fast-downward-opt") as planner:
-        plan = planner.solve(parsed).plan
+        res = planner.solve(parsed, timeout=60)
+    assert res.plan is not None, (res.status, [m.message for m in res.log_messages or ()])
+    plan = res.plan
     assert len(plan.actions) == 6
     with PlanValidator(problem_kind=built.kind) as validator:
         # the plan found on the parsed text is valid on the built model

@@ -54,3 +54,22 @@ def test_in_process_engine_is_a_general_strips_planner(mode: str) -> None:
     assert len(res.steps) >= 6
     if mode == "optimal":
         assert len(res.steps) == 6
+
+
+def test_lmcut_is_admissible_and_matches_pyperplan() -> None:
+    from pyperplan.heuristics.lm_cut import LmCutHeuristic as PyperplanLmCut
+    from pyperplan.search.searchspace import make_root_node
+
+    from dmptamp.symbolic import optimal_plan_length, task_with_plan_length
+    from dmptamp.symbolic.strips import LMCutHeuristic
+
+    rng = np.random.default_rng(6)
+    for n_moves in range(1, 13):
+        task = task_with_plan_length(rng, n_moves)
+        grounded = ground(_pyperplan_parse(DOMAIN_PDDL, problem_pddl(task)))
+        st = StripsTask.from_pyperplan(grounded)
+        h = LMCutHeuristic(st)(st.init)
+        assert h <= optimal_plan_length(task) == n_moves
+        assert h == PyperplanLmCut(grounded)(make_root_node(grounded.initial_state))
+    goal_state = st.init | st.goal
+    assert LMCutHeuristic(st)(goal_state) == 0

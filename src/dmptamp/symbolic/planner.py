@@ -4,8 +4,8 @@ Engines (registry :data:`ENGINES`):
 
 * ``pyperplan`` — in-process: pyperplan's PDDL parser and grounder; satisficing: lazy GBFS with
   hFF and preferred operators on a bitmask STRIPS form (:mod:`dmptamp.symbolic.strips`);
-  optimal: A* with pyperplan's LM-cut (:mod:`dmptamp.symbolic.search`). No process start, so
-  thesis-size problems plan in milliseconds.
+  optimal: A* with deferred evaluation and a vectorised LM-cut on the same form. No process
+  start, so thesis-size problems plan in milliseconds.
 * ``fast-downward`` — Fast Downward (Helmert, JAIR 2006) through unified-planning
   (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
   (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
@@ -33,7 +33,7 @@ from typing import Any, Literal
 from dmptamp.errors import InputError, Registry, SymbolicError
 from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_pddl
 from dmptamp.symbolic.search import SearchOutcome, best_first_search
-from dmptamp.symbolic.strips import StripsTask, lazy_gbfs_ff
+from dmptamp.symbolic.strips import StripsTask, astar_lmcut, lazy_gbfs_ff
 from dmptamp.symbolic.task import PickPlace, Task
 from dmptamp.symbolic.validate import PlanValidationError, validate_plan
 
@@ -44,13 +44,17 @@ MODES = ("satisficing", "optimal")
 
 #: ``auto`` uses ``pyperplan`` while the grounded action count (cells² x cubes for the cube world)
 #: stays at or below this, else ``fast-downward`` (benchmarks/bench_plan.py).
-AUTO_MAX_GROUND_ACTIONS = {"satisficing": 50_000, "optimal": 300}
+AUTO_MAX_GROUND_ACTIONS = {"satisficing": 50_000, "optimal": 16_000}
 
 
 #: search of the in-process engine in satisficing mode (benchmarks/bench_plan.py compares them):
 #: ``lazy-gbfs-ff`` (dmptamp.symbolic.strips: bitmask states, vectorised hFF), or ``lazy-gbfs`` /
 #: ``gbfs`` (dmptamp.symbolic.search with pyperplan's hFF).
 SATISFICING_SEARCH = "lazy-gbfs-ff"
+#: search of the in-process engine in optimal mode: ``astar-lmcut`` (dmptamp.symbolic.strips:
+#: A* with deferred evaluation, vectorised LM-cut) or ``astar`` (dmptamp.symbolic.search with
+#: pyperplan's LM-cut).
+OPTIMAL_SEARCH = "astar-lmcut"
 
 
 class PddlError(SymbolicError, InputError):
@@ -174,8 +178,11 @@ def _run_pyperplan(problem: Any, mode: str, deadline: float | None) -> _Outcome:
     if task.goals <= task.initial_state:
         stats = {"ground_actions": len(task.operators), "expanded": 0, "evaluated": 0}
         return _Outcome(PlanStatus.SOLVED, (), 0.0, "the start satisfies the goal", stats)
-    if mode == "optimal":
+    if mode == "optimal" and OPTIMAL_SEARCH == "astar-lmcut":
         algorithm = "astar+lmcut"
+        res = astar_lmcut(StripsTask.from_pyperplan(task), deadline)
+    elif mode == "optimal":
+        algorithm = "astar+pyperplan-lmcut"
         res = best_first_search(task, LmCutHeuristic(task), "astar", deadline)
     elif SATISFICING_SEARCH == "lazy-gbfs-ff":
         algorithm = "lazy-gbfs+ff"

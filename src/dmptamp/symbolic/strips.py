@@ -212,3 +212,151 @@ def lazy_gbfs_ff(task: StripsTask, deadline: float | None = None) -> SearchResul
         for o in applicable.tolist():
             heapq.heappush(heap, (h, 0 if o in pref else 1, next(counter), state, 0, o))
     return SearchResult(SearchOutcome.EXHAUSTED, (), expanded, evaluated, time.perf_counter() - t0)
+
+
+class LMCutHeuristic:
+    """The LM-cut heuristic (Helmert & Domshlak, ICAPS 2009) on a :class:`StripsTask`.
+
+    Admissible for unit action costs. Each round computes h^max under the current operator costs
+    by vectorised Bellman-Ford sweeps, picks every operator's most expensive precondition (the
+    precondition choice function), takes the goal zone (facts with a zero-cost path to the goal
+    in the justification graph) and the facts reachable from the state without entering it; the
+    operators crossing from the second set into the first form a landmark, whose cheapest cost is
+    added to h and subtracted from its operators. The paper's artificial goal operator (cost 0,
+    preconditions = the goals) is handled apart, so it does not widen the operator arrays.
+    """
+
+    def __init__(self, task: StripsTask) -> None:
+        self.task = task
+        self.rows = np.arange(len(task.op_names))
+        flat = task.add_idx.ravel()
+        owners = np.repeat(self.rows, task.add_idx.shape[1])
+        keep = flat != task.n_facts  # padding adds to the dummy fact: not an achiever
+        flat, owners = flat[keep], owners[keep]
+        order = np.argsort(flat, kind="stable")
+        self.sorted_owner = owners[order]
+        self.seg_facts, self.seg_starts = np.unique(flat[order], return_index=True)
+
+    def _hmax(self, reached: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pre = self.task.pre_idx
+        fc = np.where(reached, 0.0, np.inf)
+        while True:
+            oc = fc[pre].max(axis=1) + cost
+            best = np.minimum.reduceat(oc[self.sorted_owner], self.seg_starts)
+            old = fc[self.seg_facts]
+            better = best < old
+            if not better.any():
+                return fc, oc
+            fc[self.seg_facts[better]] = best[better]
+
+    def __call__(self, state: int) -> float:
+        t = self.task
+        reached = t.facts_array(state)
+        pre, add, goals = t.pre_idx, t.add_idx, t.goal_idx
+        cost = np.ones(len(t.op_names))
+        h = 0.0
+        while True:
+            fc, oc = self._hmax(reached, cost)
+            goal_costs = fc[goals]
+            if goals.size == 0 or goal_costs.max() == 0:
+                return h
+            if not np.isfinite(goal_costs).all():
+                return float("inf")
+            live = np.isfinite(oc)
+            pcf = pre[self.rows, fc[pre].argmax(axis=1)]
+            # goal zone: from the goal operator's choice over zero-cost justification edges
+            zone = np.zeros_like(reached)
+            zone[goals[goal_costs.argmax()]] = True
+            zero = live & (cost == 0)
+            while True:
+                into = zero & zone[add].any(axis=1) & ~zone[pcf]
+                if not into.any():
+                    break
+                zone[pcf[into]] = True
+            zone[t.n_facts] = False
+            # facts reachable from the state without entering the goal zone
+            near = reached & ~zone
+            while True:
+                targets = add[live & near[pcf]].ravel()
+                targets = targets[~zone[targets] & ~near[targets]]
+                if targets.size == 0:
+                    break
+                near[targets] = True
+            cut = live & near[pcf] & zone[add].any(axis=1)
+            m = cost[cut].min()
+            h += m
+            cost[cut] -= m
+
+
+def astar_lmcut(task: StripsTask, deadline: float | None = None) -> SearchResult:
+    """A* with LM-cut and deferred evaluation on ``task``: optimal for unit action costs.
+
+    A successor enters the queue unevaluated, keyed by the lower bound
+    g + max(h(parent) - 1, 0) (valid because h(parent) <= h*(parent) <= 1 + h*(child) for an
+    admissible h). When an entry comes out first it is evaluated; if g + h exceeds its key it
+    goes back with key g + h, otherwise it is expanded. A goal is returned only when it comes
+    out with key = g = f, so no cheaper plan is left in the queue. Ties prefer deeper entries,
+    then fewer unmet goal facts. Cheaper paths to a known state re-open it.
+
+    Args:
+        task: The grounded task.
+        deadline: ``time.perf_counter()`` value at which to give up, or None.
+    """
+    t0 = time.perf_counter()
+    h_lm = LMCutHeuristic(task)
+    counter = itertools.count()
+    goal = task.goal
+    inf = float("inf")
+
+    def unmet(state: int) -> int:
+        return (goal & ~state).bit_count()
+
+    best_g: dict[int, int] = {task.init: 0}
+    parent: dict[int, tuple[int, int]] = {task.init: (-1, -1)}
+    # entries: (key, -g, unmet goals, order, g, state, h or -1 when not evaluated yet)
+    heap: list[tuple[float, int, int, int, int, int, float]] = [
+        (0.0, 0, unmet(task.init), next(counter), 0, task.init, -1.0)
+    ]
+    expanded = evaluated = 0
+    n_ops = len(task.op_names)
+    while heap:
+        key, _, n_unmet, _, g, state, h = heapq.heappop(heap)
+        if best_g[state] < g:
+            continue
+        if h < 0:
+            h = h_lm(state)
+            evaluated += 1
+            if h == inf:
+                continue
+            if g + h > key:
+                heapq.heappush(heap, (g + h, -g, n_unmet, next(counter), g, state, h))
+                continue
+        if state & goal == goal:
+            ops: list[str] = []
+            s = state
+            while parent[s][1] >= 0:
+                ps, o = parent[s]
+                ops.append(task.op_names[o])
+                s = ps
+            ops.reverse()
+            return SearchResult(
+                SearchOutcome.SOLVED, tuple(ops), expanded, evaluated, time.perf_counter() - t0
+            )
+        expanded += 1
+        if deadline is not None and expanded % 16 == 0 and time.perf_counter() > deadline:
+            return SearchResult(
+                SearchOutcome.TIMEOUT, (), expanded, evaluated, time.perf_counter() - t0
+            )
+        child_key = g + 1 + max(h - 1.0, 0.0)
+        for o in range(n_ops):
+            if task.pre_mask[o] & state != task.pre_mask[o]:
+                continue
+            succ = (state & ~task.del_mask[o]) | task.add_mask[o]
+            old = best_g.get(succ)
+            if old is not None and old <= g + 1:
+                continue
+            best_g[succ] = g + 1
+            parent[succ] = (state, o)
+            entry = (child_key, -(g + 1), unmet(succ), next(counter), g + 1, succ, -1.0)
+            heapq.heappush(heap, entry)
+    return SearchResult(SearchOutcome.EXHAUSTED, (), expanded, evaluated, time.perf_counter() - t0)
