@@ -172,12 +172,17 @@ def evaluate_policy(
     )
 
 
-def evaluate_interpolation(policy: ShapePolicy, rcs: np.ndarray | None = None) -> tuple[dict, ...]:
-    """Between two trained r_L values, how well does the predicted shape meet either class?
+def evaluate_interpolation(
+    policy: ShapePolicy, rcs: np.ndarray | None = None
+) -> tuple[dict[str, float], ...]:
+    """Between two trained r_L values, how well does the predicted shape meet the request?
 
-    For each midpoint r_L (0.15, 0.25, …) the predicted trajectory (demonstration geometry) is
-    measured at the checkpoints of both neighbouring classes; the rows give the largest
-    |r_c − requested| at each, and the largest d_g.
+    For each midpoint r_L (0.15, 0.25, …) and held-out r_c, on the demonstration geometry:
+
+    * ``max_network_rc_error_at_mid``: the bare network's shape measured at the continuous
+      checkpoints (11 − 10 r_L, 10 + 10 r_L)/21 of the midpoint;
+    * ``max_rc_error_at_lower_class`` / ``_upper_class``: the policy's (calibrated) shape
+      measured at the checkpoints of the two neighbouring trained classes.
     """
     rcs = heldout_rc(17) if rcs is None else np.asarray(rcs, float)
     lo, hi = policy.rc_range
@@ -185,27 +190,27 @@ def evaluate_interpolation(policy: ShapePolicy, rcs: np.ndarray | None = None) -
     rls = sorted(policy.trained_rl)
     length = policy.dmp_config.demo_length
     start, goal = np.zeros(3), np.array([length, 0.0, 0.0])
+
+    def rc_at(theta: np.ndarray, rl: float) -> float:
+        ys = policy.dmp.rollout(start, goal, policy.full_weights(theta)).ys
+        cps = np.array(checkpoint_fractions(rl, exact=False)) * length
+        return float(heights_at(ys[:, 0], ys[:, 2], cps).min()) / length
+
     rows = []
     for r_lo, r_hi in itertools.pairwise(rls):
         mid = 0.5 * (r_lo + r_hi)
-        err_lo, err_hi, d_g = 0.0, 0.0, 0.0
+        err_net, err_lo, err_hi = 0.0, 0.0, 0.0
         for rc in rcs:
             theta = policy.predict(float(rc), mid)
-            ys = policy.dmp.rollout(start, goal, policy.full_weights(theta)).ys
-            for r, key in ((r_lo, "lo"), (r_hi, "hi")):
-                cps = np.array(checkpoint_fractions(r)) * length
-                err = abs(float(heights_at(ys[:, 0], ys[:, 2], cps).min()) / length - rc)
-                if key == "lo":
-                    err_lo = max(err_lo, err)
-                else:
-                    err_hi = max(err_hi, err)
-            d_g = max(d_g, float(np.linalg.norm(ys[-1] - goal)) / length)
+            err_lo = max(err_lo, abs(rc_at(theta, r_lo) - rc))
+            err_hi = max(err_hi, abs(rc_at(theta, r_hi) - rc))
+            err_net = max(err_net, abs(rc_at(policy.predict_network(float(rc), mid), mid) - rc))
         rows.append(
             {
                 "rl": mid,
+                "max_network_rc_error_at_mid": err_net,
                 "max_rc_error_at_lower_class": err_lo,
                 "max_rc_error_at_upper_class": err_hi,
-                "max_goal_error": d_g,
             }
         )
     return tuple(rows)
