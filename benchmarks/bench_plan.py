@@ -35,7 +35,9 @@ def run(tasks: list, mode: str, engine: str) -> dict[str, float]:
     whole, search, excess, evals = [], [], [], []
     for t in tasks:
         r = plan_task(t, mode=mode, engine=engine, timeout=60)
-        assert r.solved, r.message
+        if not r.solved:
+            print(f"   !! {engine} {mode} on {t.name}: {r.status.value} ({r.message[:200]})")
+            continue
         whole.append(r.planner_s)
         if r.search_s is not None:
             search.append(r.search_s)
@@ -56,34 +58,34 @@ def main() -> None:
     t0 = time.perf_counter()
     rng = np.random.default_rng(2021)
     plan_task(random_task(rng), engine="fast-downward")  # warm-up: imports, FD credits
-    plan_task(random_task(rng), engine="pyperplan")
+    plan_task(random_task(rng), engine="inprocess")
     tasks = [random_task(rng, name=f"t{i}") for i in range(n)]
     lengths = [optimal_plan_length(t) for t in tasks]
     print(f"== 1. 3x3, 8 cubes, {n} random tasks (optimal lengths {min(lengths)}..{max(lengths)})")
     print(f"{'engine':<15}{'mode':<13}{'whole med':>11}{'whole max':>11}{'search med':>12}"
           f"{'excess len':>11}")  # fmt: skip
     rows = {}
-    for engine in ("pyperplan", "fast-downward", "auto"):
+    for engine in ("inprocess", "fast-downward", "auto"):
         for mode in ("satisficing", "optimal"):
             r = run(tasks, mode, engine)
             rows[engine, mode] = r
             print(f"{engine:<15}{mode:<13}{r['whole'] * 1e3:9.1f}ms{r['whole_max'] * 1e3:9.1f}ms"
                   f"{r['search'] * 1e3:10.2f}ms{r['excess']:11.2f}")  # fmt: skip
     ratio = (
-        rows["fast-downward", "satisficing"]["whole"] / rows["pyperplan", "satisficing"]["whole"]
+        rows["fast-downward", "satisficing"]["whole"] / rows["inprocess", "satisficing"]["whole"]
     )
     print(f"ratio fast-downward / pyperplan (satisficing, whole call): {ratio:.1f}x")
 
     print("\n== 2. in-process searches (hFF), same tasks")
     for search in ("gbfs", "lazy-gbfs", "lazy-gbfs-ff"):
         planner.SATISFICING_SEARCH = search
-        r = run(tasks, "satisficing", "pyperplan")
+        r = run(tasks, "satisficing", "inprocess")
         print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
               f"evaluations {r['evals']:5.0f}  excess length {r['excess']:.2f}")  # fmt: skip
     planner.SATISFICING_SEARCH = "lazy-gbfs-ff"
     for search in ("astar", "astar-lmcut"):
         planner.OPTIMAL_SEARCH = search
-        r = run(tasks, "optimal", "pyperplan")
+        r = run(tasks, "optimal", "inprocess")
         print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
               f"evaluations {r['evals']:5.0f}  (optimal mode)")  # fmt: skip
     planner.OPTIMAL_SEARCH = "astar-lmcut"
@@ -103,7 +105,7 @@ def main() -> None:
     print("\n== 4. larger worlds (satisficing), median whole call and search [s]")
     for rows_, cols, cubes in ((4, 4, 15), (5, 5, 24), (6, 6, 35)):
         ts = [random_task(rng, rows_, cols, cubes) for _ in range(1 if quick or cubes > 30 else 3)]
-        for engine in ("pyperplan", "fast-downward"):
+        for engine in ("inprocess", "fast-downward"):
             r = run(ts, "satisficing", engine)
             opt = np.mean([optimal_plan_length(t) for t in ts])
             print(f"{rows_}x{cols} {cubes:2d} cubes {engine:<14} whole {r['whole']:7.3f} s  "

@@ -20,7 +20,7 @@ from dmptamp.symbolic import (
 )
 from dmptamp.symbolic.pddl import DOMAIN_PDDL, problem_pddl
 
-ENGINES = ["pyperplan", "fast-downward"]
+ENGINES = ["inprocess", "fast-downward"]
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -84,7 +84,7 @@ def test_partial_goal_and_empty_cells() -> None:
     task = Task(
         2, 3, {"a": (0, 0), "b": (0, 1), "c": (0, 2)}, {"a": (1, 2)}, empty_goal_cells=((0, 1),)
     )
-    res = plan_task(task, engine="pyperplan")
+    res = plan_task(task, engine="inprocess")
     assert res.status is PlanStatus.SOLVED
     final = validate_plan(task, res.actions)
     assert final["a"] == (1, 2) and (0, 1) not in final.values()
@@ -155,10 +155,37 @@ def test_any_consistent_task_gets_a_valid_plan_or_a_proof(n_rows: int, n_cols: i
     keep = data.draw(st.lists(st.sampled_from(task.cubes), unique=True)) if n_cubes else []
     partial = dataclasses.replace(task, goal={k: task.goal[k] for k in keep}, empty_goal_cells=())
     for t in (task, partial):
-        res = plan_task(t, engine="pyperplan")
+        res = plan_task(t, engine="inprocess")
         if res.status is PlanStatus.SOLVED:
             validate_plan(t, res.actions)
         else:
             # the only unsolvable consistent tasks: no free cell and something must move
             assert res.status is PlanStatus.UNSOLVABLE
             assert n_cubes == n_cells and not t.goal_satisfied(t.start)
+
+
+def test_concurrent_fast_downward_calls_from_one_directory(tmp_path) -> None:
+    """Two processes planning from one working directory must not share FD's output.sas."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from dmptamp.symbolic import plan_task, random_task, validate_plan\n"
+        "rng = np.random.default_rng(int(sys.argv[1]))\n"
+        "for _ in range(3):\n"
+        "    t = random_task(rng)\n"
+        "    r = plan_task(t, engine='fast-downward')\n"
+        "    assert r.solved, r.message\n"
+        "    validate_plan(t, r.actions)\n"
+    )
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", code, str(seed)], cwd=tmp_path, stderr=subprocess.PIPE, text=True
+        )
+        for seed in (1, 2)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    assert list(tmp_path.iterdir()) == []

@@ -49,7 +49,7 @@ def test_ff_is_zero_exactly_at_goal_states() -> None:
 
 @pytest.mark.parametrize("mode", ["satisficing", "optimal"])
 def test_in_process_engine_is_a_general_strips_planner(mode: str) -> None:
-    res = plan_pddl(BLOCKS_DOMAIN, BLOCKS_PROBLEM, mode=mode, engine="pyperplan")
+    res = plan_pddl(BLOCKS_DOMAIN, BLOCKS_PROBLEM, mode=mode, engine="inprocess")
     assert res.status is PlanStatus.SOLVED  # validated by unified-planning's PlanValidator
     assert len(res.steps) >= 6
     if mode == "optimal":

@@ -35,8 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="satisficing (default) or optimal (shortest plans)",
     )  # fmt: skip
     parser.add_argument(
-        "--engine", choices=("auto", "pyperplan", "fast-downward"), default="auto",
-        help="planner engine (auto: in-process pyperplan for small problems, else Fast Downward)",
+        "--engine", choices=("auto", "inprocess", "fast-downward"), default="auto",
+        help="planner engine (auto: in-process search for small problems, else Fast Downward)",
     )  # fmt: skip
     parser.add_argument("--timeout", type=float, default=60.0, help="planner limit [s] (60)")
     parser.add_argument("--out", metavar="DIR", help="write the PDDL and the plan into DIR")

@@ -2,7 +2,7 @@
 
 Engines (registry :data:`ENGINES`):
 
-* ``pyperplan`` — in-process: pyperplan's PDDL parser and grounder; satisficing: lazy GBFS with
+* ``inprocess`` — in-process: pyperplan's PDDL parser and grounder; satisficing: lazy GBFS with
   hFF and preferred operators on a bitmask STRIPS form (:mod:`dmptamp.symbolic.strips`);
   optimal: A* with deferred evaluation and a vectorised LM-cut on the same form. No process
   start, so thesis-size problems plan in milliseconds.
@@ -10,7 +10,7 @@ Engines (registry :data:`ENGINES`):
   (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
   (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
   large problems.
-* ``auto`` — ``pyperplan`` for small problems, ``fast-downward`` for large ones; the size limits
+* ``auto`` — ``inprocess`` for small problems, ``fast-downward`` for large ones; the size limits
   :data:`AUTO_MAX_GROUND_ACTIONS` come from ``benchmarks/bench_plan.py``.
 
 Every plan is validated before it is returned: cube-world plans on the model
@@ -20,12 +20,15 @@ Every plan is validated before it is returned: cube-world plans on the model
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import logging
+import os
 import re
+import tempfile
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Literal
@@ -42,7 +45,7 @@ log = logging.getLogger(__name__)
 Mode = Literal["satisficing", "optimal"]
 MODES = ("satisficing", "optimal")
 
-#: ``auto`` uses ``pyperplan`` while the grounded action count (cells² x cubes for the cube world)
+#: ``auto`` uses ``inprocess`` while the grounded action count (cells² x cubes for the cube world)
 #: stays at or below this, else ``fast-downward`` (benchmarks/bench_plan.py).
 AUTO_MAX_GROUND_ACTIONS = {"satisficing": 50_000, "optimal": 16_000}
 
@@ -83,7 +86,7 @@ class PlanResult:
         planner_s: Wall-clock seconds of the whole call (model building, parsing, grounding,
             search, validation).
         search_s: The search alone as the engine reports it [s], or None.
-        engine: The engine that ran (``pyperplan`` or ``fast-downward``).
+        engine: The engine that ran (``inprocess`` or ``fast-downward``).
         mode: ``satisficing`` or ``optimal``.
         optimal: Whether the plan is guaranteed shortest (optimal mode of an optimal engine).
         message: A human-readable note (why it failed, what was used).
@@ -144,7 +147,7 @@ def _split_step(text: str) -> tuple[str, ...]:
     return tuple(text.strip().strip("()").split())
 
 
-# --- engine: pyperplan (in-process) -------------------------------------------------------------
+# --- engine: inprocess (pyperplan parser and grounder, dmptamp search) ------------------------
 
 
 def _pyperplan_parse(domain_text: str, problem_text: str) -> Any:
@@ -213,13 +216,35 @@ _FD_EXPANDED = re.compile(r"Expanded (\d+) state")
 _FD_EVALUATED = re.compile(r"Evaluated (\d+) state")
 
 
+@contextlib.contextmanager
+def _private_cwd() -> Iterator[None]:
+    """Run the block in a fresh temporary working directory, then restore the old one.
+
+    Fast Downward's driver writes its translator output ``output.sas`` into the current
+    directory and up-fast-downward offers no way to move it, so two planner calls from one
+    directory at the same time (two test runs, a benchmark beside an experiment) overwrite each
+    other's file and get another problem's plan or none. (Process-global: not thread-safe.)
+    """
+    old = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="dmptamp-fd-") as tmp:
+        os.chdir(tmp)
+        try:
+            yield
+        finally:
+            os.chdir(old)
+
+
 def _run_fast_downward(up_problem: Any, mode: str, timeout: float | None) -> _Outcome:
     from unified_planning.engines import PlanGenerationResultStatus as S
     from unified_planning.shortcuts import OneshotPlanner, get_environment
 
     get_environment().credits_stream = None
     name = "fast-downward-opt" if mode == "optimal" else "fast-downward"
-    with OneshotPlanner(name=name) as planner, warnings.catch_warnings():
+    with (
+        _private_cwd(),
+        OneshotPlanner(name=name) as planner,
+        warnings.catch_warnings(),
+    ):
         warnings.simplefilter("ignore")
         try:
             res = planner.solve(up_problem, timeout=timeout)
@@ -248,14 +273,14 @@ def _run_fast_downward(up_problem: Any, mode: str, timeout: float | None) -> _Ou
             for ai in res.plan.actions
         )
     message = f"{name}: {res.status.name.lower()}"
-    if status is PlanStatus.ERROR:
+    if status is not PlanStatus.SOLVED:
         message += f" ({logs.strip().splitlines()[-1] if logs.strip() else 'no log'})"
     return _Outcome(status, steps, search_s, message, stats)
 
 
 ENGINES = Registry("planner engine")
-ENGINES["auto"] = "pyperplan for small problems, fast-downward for large ones"
-ENGINES["pyperplan"] = "in-process: pyperplan grounding + heuristics, best-first search"
+ENGINES["auto"] = "inprocess for small problems, fast-downward for large ones"
+ENGINES["inprocess"] = "in-process: pyperplan parser + grounder, bitmask STRIPS best-first search"
 ENGINES["fast-downward"] = "Fast Downward through unified-planning (a subprocess)"
 
 
@@ -270,7 +295,7 @@ def _check_args(mode: str, engine: str, timeout: float | None) -> None:
 def _choose(engine: str, mode: str, n_ground_actions: int) -> str:
     if engine != "auto":
         return engine
-    return "pyperplan" if n_ground_actions <= AUTO_MAX_GROUND_ACTIONS[mode] else "fast-downward"
+    return "inprocess" if n_ground_actions <= AUTO_MAX_GROUND_ACTIONS[mode] else "fast-downward"
 
 
 def _optimal(engine: str, mode: str) -> bool:
@@ -292,7 +317,7 @@ def plan_task(
         task: The task; re-planning passes the observed placement as ``start``.
         mode: ``"satisficing"`` (fast, usually short plans) or ``"optimal"`` (shortest plans).
         timeout: Wall-clock limit for the planner [s], or None.
-        engine: ``"auto"``, ``"pyperplan"`` or ``"fast-downward"`` (see the module docstring).
+        engine: ``"auto"``, ``"inprocess"`` or ``"fast-downward"`` (see the module docstring).
 
     Returns:
         A :class:`PlanResult`; ``actions`` holds the validated plan when ``status`` is SOLVED.
@@ -316,7 +341,7 @@ def plan_task(
             optimal=True,
             message="the start satisfies the goal",
         )
-    if chosen == "pyperplan":
+    if chosen == "inprocess":
         problem = _pyperplan_parse(DOMAIN_PDDL, problem_pddl(task))
         out = _run_pyperplan(problem, mode, deadline)
     else:
@@ -457,7 +482,7 @@ def plan_pddl(
         problem_text: The PDDL problem.
         mode: ``"satisficing"`` or ``"optimal"``.
         timeout: Wall-clock limit [s], or None.
-        engine: ``"auto"``, ``"pyperplan"`` or ``"fast-downward"``.
+        engine: ``"auto"``, ``"inprocess"`` or ``"fast-downward"``.
         parsed: The unified-planning problem of the two texts if the caller has read it
             already (:func:`read_pddl`), else None.
 
@@ -466,16 +491,17 @@ def plan_pddl(
         grid cells).
 
     Raises:
-        PddlError: The PDDL cannot be read, or ``engine="pyperplan"`` cannot handle it.
+        PddlError: The PDDL cannot be read, or ``engine="inprocess"`` cannot handle it.
     """
     _check_args(mode, engine, timeout)
     t0 = time.perf_counter()
     deadline = None if timeout is None else t0 + timeout
     problem = read_pddl(domain_text, problem_text) if parsed is None else parsed
     strips = _pyperplan_supports(problem)
-    if engine == "pyperplan" and not strips:
+    if engine == "inprocess" and not strips:
         raise PddlError(
-            f"pyperplan handles STRIPS with typing only; this problem has {problem.kind.features}; "
+            f"the inprocess engine handles STRIPS with typing only (pyperplan's fragment); this "
+            f"problem has {sorted(problem.kind.features)}; "
             "use --engine fast-downward"
         )
     chosen = (
@@ -483,7 +509,7 @@ def plan_pddl(
         if strips
         else ("fast-downward" if engine == "auto" else engine)
     )
-    if chosen == "pyperplan":
+    if chosen == "inprocess":
         out = _run_pyperplan(_pyperplan_parse(domain_text, problem_text), mode, deadline)
     else:
         remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.01)
