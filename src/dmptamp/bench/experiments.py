@@ -284,6 +284,7 @@ def run_specs(
     video_path: str | Path | None = None,
     progress: Callable[[int, dict[str, Any]], None] | None = None,
     settings: dict[str, Any] | None = None,
+    video_fps: int = 5,
 ) -> ExperimentResult:
     """Build each task's world, solve it and collect the records.
 
@@ -295,6 +296,8 @@ def run_specs(
         video_path: When given, the first task is recorded to this MP4 file.
         progress: Called after each task with its index and record.
         settings: Extra settings recorded in the results.
+        video_fps: Frames per simulated second of the video (offscreen rendering is software
+            rendering here, ~0.1-1 s per frame, so the default is low).
     """
     from dmptamp.sim import World
 
@@ -303,7 +306,7 @@ def run_specs(
         world = World(scene_config(spec))
         t0 = time.perf_counter()
         if video_path is not None and i == 0:
-            with world.record(str(video_path)):
+            with world.record(str(video_path), fps=video_fps):
                 result = solver.solve(spec.task, world, rng)
         else:
             result = solver.solve(spec.task, world, rng)
