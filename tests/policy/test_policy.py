@@ -4,10 +4,13 @@ import json
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from dmptamp.config import apply_overrides
 from dmptamp.errors import ArtifactError, ConfigError, InputError
@@ -235,3 +238,58 @@ def test_config_overrides_are_validated() -> None:
         apply_overrides(TrainConfig(), ["pi2.sigma=-0.04"])
     with pytest.raises(ConfigError, match="valid"):
         apply_overrides(TrainConfig(), ["policy.nope=1"])
+
+
+_JSON_VALUES = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-3, 3)
+    | st.floats(allow_nan=False)
+    | st.text(max_size=5),
+    lambda inner: (
+        st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3)
+    ),
+    max_leaves=6,
+)
+_KEYS = [
+    "kind",
+    "format_version",
+    "formulation",
+    "dmp",
+    "activation",
+    "hidden_units",
+    "n_outputs",
+    "trained_rl",
+    "rc_range",
+    "calibrate",
+    "npz_sha256",
+    "metadata",
+]
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(key=st.sampled_from(_KEYS), value=_JSON_VALUES)
+def test_any_malformed_json_value_gives_an_artifact_error(trained: tuple, key: str, value) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = _copy(trained[1], Path(tmp) / "p")
+        _edit_json(d, **{key: value})
+        try:
+            policy = ShapePolicy.load(d)
+        except ArtifactError:
+            return
+        # accepted: then it must be a working policy
+        assert policy.predict(0.5, policy.trained_rl[0]).shape == (20,)
+
+
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(data=st.binary(max_size=200))
+def test_arbitrary_policy_json_bytes_give_an_artifact_error(trained: tuple, data: bytes) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = _copy(trained[1], Path(tmp) / "p")
+        (d / "policy.json").write_bytes(data)
+        with pytest.raises(ArtifactError):
+            ShapePolicy.load(d)

@@ -47,6 +47,27 @@ class NetworkWeights:
     activation: str
 
     def __post_init__(self) -> None:
+        if self.activation not in _ACTIVATIONS:
+            valid = ", ".join(_ACTIVATIONS)
+            raise PolicyError(f"unknown activation {self.activation!r}; valid: {valid}")
+        if self.w1.ndim != 2 or self.w2.ndim != 2:
+            raise PolicyError(f"w1 and w2 must be matrices, got {self.w1.shape}, {self.w2.shape}")
+        n_in, n_hidden = self.w1.shape
+        n_out = self.w2.shape[1]
+        expected = {
+            "b1": (n_hidden,),
+            "w2": (n_hidden, n_out),
+            "b2": (n_out,),
+            "x_min": (n_in,),
+            "x_max": (n_in,),
+            "y_min": (n_out,),
+            "y_max": (n_out,),
+        }
+        for name, shape in expected.items():
+            if getattr(self, name).shape != shape:
+                raise PolicyError(f"{name} has shape {getattr(self, name).shape}, expected {shape}")
+        if not (np.all(self.x_max > self.x_min) and np.all(self.y_max > self.y_min)):
+            raise PolicyError("scaling ranges must have max > min")
         # Fold the min-max scalings into the layers once: y = act(x A + a) B + b.
         in_scale = 2.0 / (self.x_max - self.x_min)
         out_scale = 0.5 * (self.y_max - self.y_min)

@@ -30,7 +30,7 @@ from dmptamp.dmp import (
 from dmptamp.errors import ArtifactError, DmpTampError, InputError, PolicyError
 from dmptamp.io import atomic_write_bytes, npz_bytes, read_json, read_npz, sha256_bytes, write_json
 from dmptamp.policy.network import NetworkWeights
-from dmptamp.shapes.geometry import checkpoint_fractions
+from dmptamp.shapes.geometry import checkpoint_boundaries, checkpoint_fractions
 
 FORMAT_VERSION = 1
 ARTIFACT_KIND = "dmptamp.shape_policy"
@@ -80,8 +80,16 @@ class ShapePolicy:
             )
         self.demo_weights = np.array(demo_weights, float)
         self.trained_rl = tuple(float(r) for r in trained_rl)
+        if not self.trained_rl:
+            raise PolicyError("a policy needs at least one trained r_L")
+        for rl in self.trained_rl:
+            checkpoint_boundaries(rl)  # a valid class, else ShapeInputError
         self.rc_range = (float(rc_range[0]), float(rc_range[1]))
-        self.calibrate = bool(calibrate)
+        if not (math.isfinite(self.rc_range[0]) and self.rc_range[0] < self.rc_range[1] < math.inf):
+            raise PolicyError(f"rc_range must be finite with min < max, got {self.rc_range}")
+        if not isinstance(calibrate, bool):
+            raise PolicyError(f"calibrate must be true or false, got {calibrate!r}")
+        self.calibrate = calibrate
         self.metadata = dict(metadata or {})
         self._demo_start, self._demo_goal = demo_endpoints(dmp_config)
         # Precomputed pieces of the linear map used by the calibration (demo geometry):
@@ -300,12 +308,12 @@ class ShapePolicy:
                 np.asarray(arrays["demo_weights"], float),
                 tuple(float(r) for r in meta["trained_rl"]),
                 (float(meta["rc_range"][0]), float(meta["rc_range"][1])),
-                calibrate=bool(meta["calibrate"]),
+                calibrate=meta["calibrate"],
                 metadata=dict(meta.get("metadata", {})),
             )
         except ArtifactError:
             raise
-        except (DmpTampError, KeyError, TypeError, ValueError, IndexError) as exc:
+        except (DmpTampError, KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
             raise ArtifactError(f"{where}: inconsistent policy artifact ({exc})") from None
         # The stored demonstration fit must be the one this DMP configuration produces.
         expected = policy.dmp.fit(minimum_jerk_demo(dmp_config))
