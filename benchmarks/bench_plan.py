@@ -74,7 +74,7 @@ def main() -> None:
     ratio = (
         rows["fast-downward", "satisficing"]["whole"] / rows["inprocess", "satisficing"]["whole"]
     )
-    print(f"ratio fast-downward / pyperplan (satisficing, whole call): {ratio:.1f}x")
+    print(f"ratio fast-downward / inprocess (satisficing, whole call): {ratio:.1f}x")
 
     print("\n== 2. in-process searches (hFF), same tasks")
     for search in ("gbfs", "lazy-gbfs", "lazy-gbfs-ff"):
