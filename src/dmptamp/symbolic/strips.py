@@ -283,6 +283,8 @@ class LMCutHeuristic:
                     break
                 near[targets] = True
             cut = live & near[pcf] & zone[add].any(axis=1)
+            if not cut.any():  # cannot happen for h^max(goal) > 0; keep h admissible anyway
+                return h
             m = cost[cut].min()
             h += m
             cost[cut] -= m
