@@ -8,7 +8,7 @@ the search alone as each engine reports it, for
    operators on pyperplan's hFF, and lazy GBFS on the bitmask form with the vectorised hFF
    (dmptamp.symbolic.strips, the default); optimal: eager A* with pyperplan's LM-cut and A*
    with deferred evaluation and the vectorised LM-cut (the default): time, evaluations, excess
-   length over the optimum;
+   length over the optimum; and the library route, up-pyperplan via OneshotPlanner;
 3. growth with optimal plan length 3..12 (3x3, 8 cubes), satisficing and optimal;
 4. larger worlds: 4x4 with 15 cubes and 5x5 with 24 cubes (one free cell).
 
@@ -52,6 +52,32 @@ def run(tasks: list, mode: str, engine: str) -> dict[str, float]:
     }
 
 
+def up_pyperplan(tasks: list) -> None:
+    """The library route for comparison: up-pyperplan through unified-planning's OneshotPlanner."""
+    import warnings
+
+    from unified_planning.shortcuts import OneshotPlanner
+
+    from dmptamp.symbolic.model import silence_credits, up_problem
+
+    silence_credits()
+    for name, params in (
+        ("pyperplan", {"search": "gbf", "heuristic": "hff"}),
+        ("pyperplan-opt", {"search": "astar", "heuristic": "lmcut"}),
+    ):
+        whole, lengths = [], []
+        for t in tasks:
+            t0 = time.perf_counter()
+            with OneshotPlanner(name=name, params=params) as p, warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = p.solve(up_problem(t))
+            whole.append(time.perf_counter() - t0)
+            lengths.append(len(res.plan.actions) - optimal_plan_length(t))
+        how = f"{params['search']}+{params['heuristic']} via OneshotPlanner"
+        print(f"up {name:<10} whole {med(whole) * 1e3:6.1f} ms  ({how})  "
+              f"excess length {np.mean(lengths):.2f}")  # fmt: skip
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
     n = 5 if quick else 15
@@ -89,6 +115,7 @@ def main() -> None:
         print(f"{search:<13} whole {r['whole'] * 1e3:6.1f} ms  search {r['search'] * 1e3:6.1f} ms  "
               f"evaluations {r['evals']:5.0f}  (optimal mode)")  # fmt: skip
     planner.OPTIMAL_SEARCH = "astar-lmcut"
+    up_pyperplan(tasks)
 
     print("\n== 3. growth with optimal plan length (3x3, 8 cubes), median of whole call [ms]")
     per = 3 if quick else 5
