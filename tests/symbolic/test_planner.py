@@ -189,3 +189,11 @@ def test_concurrent_fast_downward_calls_from_one_directory(tmp_path) -> None:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_larger_world_5x5_with_24_cubes_plans() -> None:
+    task = random_task(np.random.default_rng(24), n_rows=5, n_cols=5, n_cubes=24)
+    res = plan_task(task)  # auto: in-process lazy GBFS + hFF
+    assert res.status is PlanStatus.SOLVED and res.engine == "inprocess"
+    validate_plan(task, res.actions)
+    assert len(res.actions) >= optimal_plan_length(task)

@@ -163,7 +163,7 @@ def _pyperplan_parse(domain_text: str, problem_text: str) -> Any:
         raise PddlError(f"pyperplan cannot read the PDDL: {exc}") from None
 
 
-def _run_pyperplan(problem: Any, mode: str, deadline: float | None) -> _Outcome:
+def _run_inprocess(problem: Any, mode: str, deadline: float | None) -> _Outcome:
     from pyperplan.grounding import ground  # type: ignore[import-untyped]
     from pyperplan.heuristics.lm_cut import LmCutHeuristic  # type: ignore[import-untyped]
     from pyperplan.heuristics.relaxation import hFFHeuristic  # type: ignore[import-untyped]
@@ -343,7 +343,7 @@ def plan_task(
         )
     if chosen == "inprocess":
         problem = _pyperplan_parse(DOMAIN_PDDL, problem_pddl(task))
-        out = _run_pyperplan(problem, mode, deadline)
+        out = _run_inprocess(problem, mode, deadline)
     else:
         from dmptamp.symbolic.model import up_problem
 
@@ -510,7 +510,7 @@ def plan_pddl(
         else ("fast-downward" if engine == "auto" else engine)
     )
     if chosen == "inprocess":
-        out = _run_pyperplan(_pyperplan_parse(domain_text, problem_text), mode, deadline)
+        out = _run_inprocess(_pyperplan_parse(domain_text, problem_text), mode, deadline)
     else:
         remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.01)
         out = _run_fast_downward(problem, mode, remaining)
