@@ -98,3 +98,19 @@ def test_invalid_settings() -> None:
     opt = EpisodicOptimizer(np.zeros(2), 0.1)
     with pytest.raises(ImproveError, match="shape"):
         opt.tell(opt.ask(np.random.default_rng(0)), np.zeros(3))
+
+
+def test_one_generator_per_problem_reproduces_solo_problems() -> None:
+    solo = [EpisodicOptimizer(np.full(3, float(i)), 0.2) for i in range(4)]
+    batched = EpisodicOptimizer(np.arange(4.0)[:, None].repeat(3, axis=1), 0.2)
+    gens_solo = [np.random.default_rng(i) for i in range(4)]
+    gens_batch = [np.random.default_rng(i) for i in range(4)]
+    for _ in range(5):
+        samples = batched.ask(gens_batch)
+        batched.tell(samples, (samples**2).sum(axis=-1))
+        for opt, g in zip(solo, gens_solo, strict=True):
+            s = opt.ask(g)
+            opt.tell(s, (s**2).sum(axis=-1))
+    assert np.array_equal(batched.mean, np.stack([o.mean for o in solo]))
+    with pytest.raises(ImproveError, match="one per row"):
+        batched.ask(gens_batch[:2])

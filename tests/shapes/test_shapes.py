@@ -156,3 +156,14 @@ def test_cost_fast_path_equals_general_path() -> None:
     # scope = −Σ min(0, m + x) − Σ min(0, m + l − x)
     ref = -np.minimum(0, 0.001 + xs).sum(1) - np.minimum(0, 0.001 + 0.15 - xs).sum(1)
     np.testing.assert_allclose(fast.scope, ref, atol=1e-15)
+
+
+def test_lockstep_runs_equal_solo_runs() -> None:
+    dmp = DMP()
+    lib_cfg = LibraryConfig(rl_values=(0.2, 0.6, 1.0), target_height=0.06)
+    solo = build_library(dmp, PI2Config(), lib_cfg, np.random.default_rng(9), lockstep=False)
+    together = build_library(dmp, PI2Config(), lib_cfg, np.random.default_rng(9), lockstep=True)
+    assert [r.n_updates for r in solo.runs] == [r.n_updates for r in together.runs]
+    assert len({r.n_updates for r in solo.runs}) > 1  # runs stop at different updates
+    assert np.array_equal(solo.dataset.weights, together.dataset.weights)
+    assert np.array_equal(solo.dataset.rc, together.dataset.rc)

@@ -119,23 +119,17 @@ def run(args: argparse.Namespace) -> int:
 
     config = train_config(args)
     rls = config.library.rl_values
-    bar = tqdm(
-        total=len(rls), desc="PI² runs", unit="run", file=sys.stderr, disable=args.no_progress
-    )
-    state = {"run": -1}
+    bar = tqdm(desc="PI² updates", unit="update", file=sys.stderr, disable=args.no_progress)
+    best = [0.0] * len(rls)
 
     def progress(stage: str, i_run: int, update: int, rc: float) -> None:
         if stage == "pi2":
-            if i_run != state["run"]:
-                if state["run"] >= 0:
-                    bar.update(1)
-                state["run"] = i_run
-            if update % 100 == 0:
-                bar.set_postfix_str(
-                    f"r_L={rls[i_run]:g} update {update} r_c={rc:.2f}", refresh=False
-                )
+            bar.update(1)
+            best[i_run] = max(best[i_run], rc)
+            if update % 200 == 0:
+                shown = " ".join(f"{b:.2f}" for b in best)
+                bar.set_postfix_str(f"best r_c per r_L: {shown}", refresh=False)
         elif stage == "policy":
-            bar.update(len(rls) - bar.n)
             bar.set_postfix_str("fitting the network")
 
     try:
@@ -154,6 +148,12 @@ def run(args: argparse.Namespace) -> int:
         f"policy {s['policy']:.2f} s) -> {args.out}"
     )
     print("updates per run: " + ", ".join(str(r.n_updates) for r in result.library.runs))
+    print("  r_L  status      updates  seconds  final r_c  goal error [mm]")
+    for r in result.library.runs:
+        print(
+            f"  {r.rl:3.1f}  {r.status.value:<11} {r.n_updates:7d}  {r.seconds:7.3f}"
+            f"  {r.final_rc:9.4f}  {r.final_goal_error * 1e3:15.3f}"
+        )
     print(
         f"held-out check ({q.n_checked} pairs): max |r_c error| {q.max_rc_error:.4f}, "
         f"max d_g {q.max_goal_error:.4%} -> {'PASS' if q.passed else 'FAIL'}; "

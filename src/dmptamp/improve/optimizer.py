@@ -12,6 +12,8 @@ ten shape-library runs share one set of numpy calls.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from dmptamp.errors import ImproveError
@@ -56,18 +58,27 @@ class EpisodicOptimizer:
         self.covariance_decay = float(covariance_decay)
         self.n_updates = 0
 
-    def ask(self, rng: np.random.Generator) -> np.ndarray:
+    def ask(self, rng: np.random.Generator | Sequence[np.random.Generator]) -> np.ndarray:
         """Draw θ_k = θ + ε_k, ε ~ N(0, σ² I).
 
         Args:
-            rng: Random generator.
+            rng: Random generator, or one generator per problem when the mean has shape
+                (n_problems, n_params) (each problem then draws exactly what it would alone).
 
         Returns:
             Samples, shape (..., n_samples, n_params).
         """
         shape = (*self.mean.shape[:-1], self.n_samples, self.mean.shape[-1])
-        eps = rng.standard_normal(shape) * self.sigma[..., None, :]
-        out: np.ndarray = self.mean[..., None, :] + eps
+        if isinstance(rng, np.random.Generator):
+            noise = rng.standard_normal(shape)
+        else:
+            if self.mean.ndim != 2 or len(rng) != self.mean.shape[0]:
+                raise ImproveError(
+                    f"{len(rng)} generators for a mean of shape {self.mean.shape}; "
+                    "need one per row of an (n_problems, n_params) mean"
+                )
+            noise = np.stack([g.standard_normal(shape[1:]) for g in rng])
+        out: np.ndarray = self.mean[..., None, :] + noise * self.sigma[..., None, :]
         return out
 
     def weights(self, costs: np.ndarray) -> np.ndarray:
@@ -90,7 +101,9 @@ class EpisodicOptimizer:
         if samples.shape[:-1] != costs.shape:
             raise ImproveError(f"costs shape {costs.shape} does not match samples {samples.shape}")
         w = self.weights(costs)
-        new = (w[..., None, :] @ samples)[..., 0, :]
+        # Elementwise product and a sum over the sample axis: the same arithmetic whatever the
+        # batch axes, so problems in lock-step reproduce their solo runs bit for bit.
+        new = (w[..., :, None] * samples).sum(axis=-2)
         decayed = self.sigma * np.sqrt(self.covariance_decay)
         if active is None:
             self.mean = new

@@ -41,11 +41,12 @@ def pi2_weights(costs: np.ndarray, eliteness: float) -> np.ndarray:
         w_1 = np.exp((lo_1 - costs) * (eliteness / span_1))
         out_1: np.ndarray = w_1 / w_1.sum()
         return out_1
+    # The same arithmetic per row as the 1-D case (lock-step runs reproduce solo runs).
     lo = costs.min(axis=-1, keepdims=True)
     span = costs.max(axis=-1, keepdims=True) - lo
-    safe = np.where(span > 0, span, 1.0)
-    w = np.exp(-eliteness * (costs - lo) / safe)
-    w = np.where(span > 0, w, 1.0)
+    flat = span <= 0
+    w = np.exp((lo - costs) * (eliteness / np.where(flat, 1.0, span)))
+    w = np.where(flat, 1.0, w)
     out: np.ndarray = w / w.sum(axis=-1, keepdims=True)
     return out
 

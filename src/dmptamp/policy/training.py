@@ -118,6 +118,7 @@ class TrainResult:
             "updates_per_run": [r.n_updates for r in self.library.runs],
             "thesis_updates_per_run": list(THESIS_UPDATES),
             "n_samples": self.library.dataset.n_samples,
+            "n_training_samples": self.policy.metadata.get("n_samples"),
             "quality": self.quality.to_dict(),
             "quality_network_only": self.quality_network.to_dict(),
             "interpolation": list(self.interpolation),

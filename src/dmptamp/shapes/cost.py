@@ -47,7 +47,8 @@ def shape_cost(
         zs: Heights, shape (..., n_steps) [m].
         lateral_end: Final lateral position y_T (the same for every rollout) [m].
         length: Demonstration length l [m].
-        checkpoints: Checkpoints p₁, p₂ [m], shape (2,) or broadcastable (..., 2).
+        checkpoints: Checkpoints p₁, p₂ [m], shape (2,), (n_runs, 2) for xs of shape
+            (n_runs, n_rollouts, n_steps), or broadcastable (..., 2).
         goal_weight: w_g (thesis: 10).
         scope_margin: m (thesis: 0.001 m).
 
@@ -56,10 +57,17 @@ def shape_cost(
     """
     checkpoints = np.asarray(checkpoints, float)
     if xs.ndim == 2 and checkpoints.ndim == 1:
-        # Fast path of the PI² loop (a batch of rollouts, one checkpoint pair): flat indexing
+        # Fast path of one PI² run (a batch of rollouts, one checkpoint pair): flat indexing
         # instead of take_along_axis.
         idx = np.abs(xs[:, None, :] - checkpoints[:, None]).argmin(axis=-1)
         height = zs[np.arange(xs.shape[0])[:, None], idx].min(axis=-1)
+    elif xs.ndim == 3 and checkpoints.shape == (xs.shape[0], 2):
+        # Fast path of runs in lock-step: (n_runs, n_rollouts, n_steps), a pair per run.
+        n_runs, n_roll, n_steps = xs.shape
+        idx = np.abs(xs[:, :, None, :] - checkpoints[:, None, :, None]).argmin(axis=-1)
+        rows = np.arange(n_runs * n_roll)[:, None]
+        flat = zs.reshape(n_runs * n_roll, n_steps)[rows, idx.reshape(-1, 2)]
+        height = flat.min(axis=-1).reshape(n_runs, n_roll)
     else:
         height = heights_at(xs, zs, checkpoints).min(axis=-1)
     goal_error = np.sqrt((length - xs[..., -1]) ** 2 + lateral_end**2 + zs[..., -1] ** 2)

@@ -44,7 +44,8 @@ class RunResult:
         rl: Steepness class.
         status: How it ended.
         n_updates: Updates performed (= samples recorded).
-        seconds: Wall-clock time of the run [s].
+        seconds: Wall-clock time of the run [s]; for runs in lock-step, the time from the
+            common start until this run stopped.
         final_rc: r_c of the final mean.
         final_goal_error: ‖g − y_T‖ of the final mean [m].
         final_weights: Final learned weights, shape (2 n_basis,).
@@ -202,6 +203,129 @@ def run_pi2(
     return result, {"rc": rcs[:n], "weights": weights[:n], "goal_error": goal_errors[:n]}
 
 
+def run_pi2_lockstep(
+    dmp: DMP,
+    demo_weights: np.ndarray,
+    rls: tuple[float, ...],
+    pi2: PI2Config,
+    library: LibraryConfig,
+    rngs: list[np.random.Generator],
+    progress: Progress | None = None,
+    exploration_scale: float = 1.0,
+) -> list[tuple[RunResult, dict[str, np.ndarray]]]:
+    """Independent PI² runs, one per r_L, advanced in lock-step (same results as :func:`run_pi2`).
+
+    Each run keeps its own optimiser and generator, so its samples are exactly those of
+    :func:`run_pi2` with the same generator; only the rollouts and costs of all active runs are
+    computed together (one product per update), which removes most of numpy's per-call overhead.
+    A run's ``seconds`` is the wall time from the start until it stopped.
+
+    Args:
+        dmp: The DMP.
+        demo_weights: Fitted demonstration weights, shape (3, n_basis).
+        rls: One steepness class per run.
+        pi2: Optimiser settings.
+        library: Cost and stopping settings.
+        rngs: One random generator per run.
+        progress: Called as progress(run index, update, r_c) after each update of each run.
+        exploration_scale: Multiplies ``pi2.sigma``.
+
+    Returns:
+        Per run, its result and samples (arrays rc, weights, goal_error).
+    """
+    t0 = time.perf_counter()
+    n_runs, nb, k = len(rls), dmp.n_basis, pi2.n_samples
+    length = dmp.config.demo_length
+    lm = dmp.linear_map
+    gt = np.ascontiguousarray(lm.g_y.T)
+    x_base = lm.b_y * length
+    lateral_end = float(lm.g_y[-1] @ demo_weights[1])
+    checkpoints = np.array([checkpoint_fractions(rl) for rl in rls]) * length
+    theta0 = np.concatenate([demo_weights[0], demo_weights[2]])
+
+    def optimizer(means: np.ndarray, sigmas: np.ndarray | float) -> EpisodicOptimizer:
+        return EpisodicOptimizer(
+            means,
+            sigmas,
+            n_samples=k,
+            eliteness=pi2.eliteness,
+            weighting=pi2.weighting,
+            covariance_decay=pi2.covariance_decay,
+        )
+
+    def evaluate(theta: np.ndarray, cps: np.ndarray) -> tuple[np.ndarray, ...]:
+        xs = x_base + theta[..., :nb] @ gt
+        zs = theta[..., nb:] @ gt
+        terms = shape_cost(
+            xs, zs, lateral_end, length, cps, library.goal_weight, library.scope_margin
+        )
+        return terms.cost, terms.height, terms.goal_error
+
+    cap = pi2.max_updates
+    rcs = np.empty((n_runs, cap))
+    goal_errors = np.empty((n_runs, cap))
+    weights = np.empty((n_runs, cap, 2 * nb))
+    status = [RunStatus.MAX_UPDATES] * n_runs
+    n_updates = [cap] * n_runs
+    seconds = [0.0] * n_runs
+    # One optimiser over the active runs (mean (n_active, 20)), each run with its own generator.
+    active = np.arange(n_runs)
+    gens = list(rngs)
+    opt = optimizer(np.tile(theta0, (n_runs, 1)), pi2.sigma * exploration_scale)
+    samples = opt.ask(gens)
+    costs = evaluate(samples, checkpoints)[0]
+    batch = np.empty((n_runs, k + 1, 2 * nb))
+    for n in range(1, cap + 1):
+        m = active.size
+        view = batch[:m]
+        view[:, 0] = opt.tell(samples, costs)
+        view[:, 1:] = samples = opt.ask(gens)
+        all_costs, heights, errors = evaluate(view, checkpoints[active])
+        rc_new = heights[:, 0] / length
+        rcs[active, n - 1] = rc_new
+        goal_errors[active, n - 1] = errors[:, 0]
+        weights[active, n - 1] = view[:, 0]
+        if progress is not None:
+            for r, rc in zip(active.tolist(), rc_new.tolist(), strict=True):
+                progress(r, n, rc)
+        done = (heights[:, 0] > library.target_height) & (errors[:, 0] < library.goal_tolerance)
+        costs = all_costs[:, 1:]
+        if done.any():
+            now = time.perf_counter() - t0
+            for r in active[done].tolist():
+                status[r] = RunStatus.CONVERGED
+                n_updates[r] = n
+                seconds[r] = now
+            keep = ~done
+            if not keep.any():
+                break
+            gens = [g for g, kept in zip(gens, keep.tolist(), strict=True) if kept]
+            opt = optimizer(opt.mean[keep], opt.sigma[keep])
+            samples, costs, active = samples[keep], costs[keep], active[keep]
+    out = []
+    for r, rl in enumerate(rls):
+        n = n_updates[r]
+        if status[r] is not RunStatus.CONVERGED:
+            seconds[r] = time.perf_counter() - t0
+            log.warning("r_L=%.1f: no convergence within %d updates", rl, cap)
+        result = RunResult(
+            rl=float(rl),
+            status=status[r],
+            n_updates=n,
+            seconds=seconds[r],
+            final_rc=float(rcs[r, n - 1]),
+            final_goal_error=float(goal_errors[r, n - 1]),
+            final_weights=weights[r, n - 1].copy(),
+        )
+        arrays = {
+            "rc": rcs[r, :n].copy(),
+            "weights": weights[r, :n].copy(),
+            "goal_error": goal_errors[r, :n].copy(),
+        }
+        out.append((result, arrays))
+    return out
+
+
 def build_library(
     dmp: DMP,
     pi2: PI2Config,
@@ -210,6 +334,7 @@ def build_library(
     progress: Progress | None = None,
     exploration_scale: float = 1.0,
     demo_weights: np.ndarray | None = None,
+    lockstep: bool = True,
 ) -> ShapeLibrary:
     """Fit the demonstration and run PI² once per r_L (independent generators per run).
 
@@ -221,24 +346,34 @@ def build_library(
         progress: Called as progress(run index, update, r_c) after each update.
         exploration_scale: Multiplies ``pi2.sigma`` (formulation-dependent weight scale).
         demo_weights: The demonstration's fitted weights (3, n_basis); fitted here if None.
+        lockstep: Advance the runs together (:func:`run_pi2_lockstep`, faster; a run's seconds
+            is then the wall time until it stopped) or one after the other (:func:`run_pi2`).
+            Both give the same samples.
 
     Returns:
         The library: per-run results and every sample.
     """
     if demo_weights is None:
         demo_weights = dmp.fit(minimum_jerk_demo(dmp.config))
+    rls = tuple(library.rl_values)
+    children = rng.spawn(len(rls))
+    if lockstep:
+        pairs = run_pi2_lockstep(
+            dmp, demo_weights, rls, pi2, library, children, progress, exploration_scale
+        )
+    else:
+        pairs = []
+        for i_run, (rl, child) in enumerate(zip(rls, children, strict=True)):
+            callback = None if progress is None else (lambda u, rc, i=i_run: progress(i, u, rc))
+            pairs.append(
+                run_pi2(dmp, demo_weights, rl, pi2, library, child, callback, exploration_scale)
+            )
     runs: list[RunResult] = []
     parts: list[dict[str, np.ndarray]] = []
-    for i_run, (rl, child) in enumerate(
-        zip(library.rl_values, rng.spawn(len(library.rl_values)), strict=True)
-    ):
-        callback = None if progress is None else (lambda u, rc, i=i_run: progress(i, u, rc))
-        result, arrays = run_pi2(
-            dmp, demo_weights, rl, pi2, library, child, callback, exploration_scale
-        )
+    for i_run, (result, arrays) in enumerate(pairs):
         log.info(
             "r_L=%.1f: %s after %d updates (%.2f s), r_c=%.3f, goal error %.2g m",
-            rl,
+            result.rl,
             result.status.value,
             result.n_updates,
             result.seconds,
@@ -246,7 +381,7 @@ def build_library(
             result.final_goal_error,
         )
         runs.append(result)
-        arrays["rl"] = np.full(result.n_updates, float(rl))
+        arrays["rl"] = np.full(result.n_updates, result.rl)
         arrays["run"] = np.full(result.n_updates, i_run, dtype=np.int64)
         arrays["update"] = np.arange(1, result.n_updates + 1, dtype=np.int64)
         parts.append(arrays)
