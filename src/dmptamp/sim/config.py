@@ -23,8 +23,9 @@ Cell = tuple[int, int]
 GRIPPER_OPENING = 0.085
 MAX_CUBE_SIDE = GRIPPER_OPENING - 0.010
 # The pads of the 2F-85 are 37.5 mm tall and the TCP sits 4.4 mm above their lower edge
-# (2f85.xml, site "pinch"); cubes lower than this are pinched by less than 5 mm of pad.
-MIN_CUBE_HEIGHT = 0.02
+# (2f85.xml, site "pinch"). A cube grasped at its centre puts the pads Ĥ/2 - 4.4 mm above the
+# table; below 25 mm that is less than the validation's 5 mm margin.
+MIN_CUBE_HEIGHT = 0.025
 MAX_CUBE_HEIGHT = 0.15
 
 PALETTE: tuple[tuple[float, float, float, float], ...] = (
@@ -344,7 +345,7 @@ class SimSettings:
     settle_time: float = 0.2
     grasp_mode: Literal["physical", "attach"] = "physical"
     ik_solver: str = "analytic_ur5e"
-    sweep_margin: float = 0.004
+    sweep_margin: float = 0.005
     max_ik_step: float = 0.5
     slip_tolerance: float = 0.01
     tracking_tolerance: float = 0.02

@@ -25,6 +25,9 @@ UR5E_D = np.array([0.163, 0.0, 0.0, 0.134, 0.1, 0.1])
 UR5E_A = np.array([0.0, -0.425, -0.392, 0.0, 0.0, 0.0])
 UR5E_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 
+# _DISTAL[j, k]: point k (frame origins 1..6, then the TCP) moves with joint j + 1.
+_DISTAL = np.arange(7)[None, :] >= np.arange(6)[:, None]
+
 # The 8 branches as signs (shoulder, wrist, elbow), in a fixed order.
 BRANCH_SIGNS = np.array(
     [(s1, s5, s3) for s1 in (1.0, -1.0) for s5 in (1.0, -1.0) for s3 in (1.0, -1.0)]
@@ -49,6 +52,57 @@ def _dh(theta: np.ndarray, i: int) -> np.ndarray:
     out[..., 2, 3] = UR5E_D[i]
     out[..., 3, 3] = 1.0
     return out
+
+
+def ur5e_frames(qs: np.ndarray) -> np.ndarray:
+    """All DH frames of the UR5e along a trajectory.
+
+    Args:
+        qs: Joint angles, shape (n, 6) [rad].
+
+    Returns:
+        ``frame_k2base`` for k = 0..6, shape (n, 7, 4, 4); joint j (1..6) turns about the z axis
+        of frame j - 1, and frame 6 is the flange.
+    """
+    qs = np.asarray(qs, dtype=float)
+    out = np.zeros((len(qs), 7, 4, 4))
+    out[:, 0] = np.eye(4)
+    for i in range(6):
+        out[:, i + 1] = out[:, i] @ _dh(qs[:, i], i)
+    return out
+
+
+def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.ndarray:
+    """Upper bounds on how far any point of the arm, gripper or held cube moves per step.
+
+    Joint j moves a point by at most ``|Δq_j| r_j``, with ``r_j`` the largest distance of the
+    distal chain from its axis: distance to a line is convex, so the largest distance over each
+    link lies at the frame origins, and the TCP plus ``extent`` covers the gripper and the cube.
+
+    Args:
+        qs: Joint trajectory, shape (n, 6) [rad].
+        flange2tcp: The TCP in the flange frame, shape (4, 4).
+        extent: Largest distance of any robot point from the nearest of the frame origins and
+            the TCP [m].
+
+    Returns:
+        Bounds, shape (n - 1,) [m].
+    """
+    F = ur5e_frames(qs)  # (n, 7, 4, 4)
+    tcp = (F[:, 6] @ flange2tcp)[:, :3, 3]
+    pts = np.concatenate([F[:, 1:, :3, 3], tcp[:, None]], axis=1)  # (n, 7, 3): origins 1..6, TCP
+    o = F[:, :6, :3, 3]  # (n, 6, 3): joint j+1 turns about frame j's z axis through its origin
+    z = F[:, :6, :3, 2]
+    # squared distance to the axis: |v|² - (v·z)², component by component (fast for 3-vectors)
+    vx = pts[:, None, :, 0] - o[:, :, None, 0]  # (n, 6, 7)
+    vy = pts[:, None, :, 1] - o[:, :, None, 1]
+    vz = pts[:, None, :, 2] - o[:, :, None, 2]
+    along = vx * z[:, :, None, 0] + vy * z[:, :, None, 1] + vz * z[:, :, None, 2]
+    dist_sq = vx * vx + vy * vy + vz * vz - along * along
+    dist_sq = np.where(_DISTAL[None], dist_sq, 0.0)  # only points distal to the joint
+    r = np.sqrt(np.maximum(dist_sq.max(axis=2), 0.0)) + extent
+    lever = np.maximum(r[:-1], r[1:])
+    return (np.abs(np.diff(qs, axis=0)) * lever).sum(axis=1)
 
 
 def _inv(T: np.ndarray) -> np.ndarray:
@@ -78,25 +132,30 @@ def ur5e_fk(qs: np.ndarray) -> np.ndarray:
     return T
 
 
-def ur5e_ik_all(T06: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """All eight closed-form solutions for each target flange pose (Hawkins 2013).
+def ur5e_ik_all(
+    T06: np.ndarray, branches: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The closed-form solutions for each target flange pose (Hawkins 2013).
 
     Args:
         T06: Target flange poses in the base frame, shape (n, 4, 4).
+        branches: Indices into :data:`BRANCH_SIGNS` to solve for (default all 8).
 
     Returns:
-        ``(qs, ok)``: joint angles of shape (n, 8, 6) [rad] wrapped to (-π, π], and a boolean mask
-        (n, 8) of the branches that exist (target within reach, not at the wrist singularity).
+        ``(qs, ok)``: joint angles of shape (n, b, 6) [rad] wrapped to (-π, π], and a boolean mask
+        (n, b) of the branches that exist (target within reach, not at the wrist singularity).
     """
     d4, d6 = UR5E_D[3], UR5E_D[5]
     a2, a3 = UR5E_A[1], UR5E_A[2]
     n = T06.shape[0]
     R = T06[:, :3, :3]
     p = T06[:, :3, 3]
-    s1 = BRANCH_SIGNS[:, 0][None, :]
-    s5 = BRANCH_SIGNS[:, 1][None, :]
-    s3 = BRANCH_SIGNS[:, 2][None, :]
-    ok = np.ones((n, 8), dtype=bool)
+    signs = BRANCH_SIGNS if branches is None else BRANCH_SIGNS[branches]
+    nb = len(signs)
+    s1 = signs[:, 0][None, :]
+    s5 = signs[:, 1][None, :]
+    s3 = signs[:, 2][None, :]
+    ok = np.ones((n, nb), dtype=bool)
 
     # θ1 from the wrist centre p05 (Hawkins eq. for the shoulder).
     p05 = p - d6 * R[:, :, 2]
@@ -155,8 +214,8 @@ def select_branch(
     is nearest ``q_start`` wins.
 
     Args:
-        qs_all: Solutions, shape (n, 8, 6) [rad].
-        ok: Existence mask, shape (n, 8).
+        qs_all: Solutions, shape (n, b, 6) [rad] (b branches, usually 8).
+        ok: Existence mask, shape (n, b).
         q_start: Reference configuration, shape (6,) [rad].
         limits: Joint limits, shape (6, 2) [rad].
         max_step: Largest joint change between waypoints allowed on one branch [rad].
@@ -165,8 +224,8 @@ def select_branch(
         ``(qs, i_failed, message)``: the joint trajectory (n, 6) or None, and on failure the index
         of the first waypoint that no branch could pass.
     """
-    n = qs_all.shape[0]
-    un = np.unwrap(qs_all, axis=0)  # (n, 8, 6)
+    n, nb = qs_all.shape[:2]
+    un = np.unwrap(qs_all, axis=0)  # (n, b, 6)
     turns = np.round((q_start[None, :] - un[0]) / (2 * np.pi))  # (8, 6)
     un = un + 2 * np.pi * turns[None]
     lo, hi = limits[:, 0], limits[:, 1]
@@ -178,10 +237,10 @@ def select_branch(
         fix = out & cand_in
         un = np.where(fix[None], cand, un)
     within = (un >= lo) & (un <= hi)  # (n, 8, 6)
-    steps = np.zeros((n, 8))
+    steps = np.zeros((n, nb))
     if n > 1:
         steps[1:] = np.abs(np.diff(un, axis=0)).max(axis=-1)
-    good = ok & within.all(axis=-1) & (steps <= max_step)  # (n, 8)
+    good = ok & within.all(axis=-1) & (steps <= max_step)  # (n, b)
     full = good.all(axis=0)
     if not full.any():
         # The failing waypoint is the furthest that any branch reaches.
@@ -191,3 +250,33 @@ def select_branch(
     dist = np.where(full, dist, np.inf)
     b = int(np.argmin(dist))
     return un[:, b, :], None, ""
+
+
+def ur5e_ik_path(
+    T06: np.ndarray, q_start: np.ndarray, limits: np.ndarray, max_step: float = 0.5
+) -> tuple[np.ndarray | None, int | None, str]:
+    """IK of a whole path on the branch that starts nearest ``q_start``.
+
+    Solves the first waypoint for all 8 branches, then the whole path for the nearest one only
+    (8x less work); if that branch breaks (limits, a singularity, a jump), all 8 are tried.
+
+    Args:
+        T06: Flange poses in the base frame, shape (n, 4, 4).
+        q_start: Reference configuration, shape (6,) [rad].
+        limits: Joint limits, shape (6, 2) [rad].
+        max_step: Largest joint change between waypoints [rad].
+
+    Returns:
+        As :func:`select_branch`.
+    """
+    q0, ok0 = ur5e_ik_all(T06[:1])
+    if ok0[0].any():
+        wrapped = np.angle(np.exp(1j * (q0[0] - q_start[None, :])))
+        dist = np.where(ok0[0], np.linalg.norm(wrapped, axis=1), np.inf)
+        b = int(np.argmin(dist))
+        qs_b, ok_b = ur5e_ik_all(T06, np.array([b]))
+        qs, _, _ = select_branch(qs_b, ok_b, q_start, limits, max_step)
+        if qs is not None:
+            return qs, None, ""
+    qs_all, ok = ur5e_ik_all(T06)
+    return select_branch(qs_all, ok, q_start, limits, max_step)

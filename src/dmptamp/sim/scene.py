@@ -43,11 +43,28 @@ TABLE = "table"
 TABLE_MARGIN = 0.25  # table extends this far beyond the grid and the robot base [m]
 
 
-def _options(spec: mujoco.MjSpec, settings: SimSettings) -> None:
+def set_options(spec: mujoco.MjSpec, settings: SimSettings) -> None:
     spec.option.timestep = settings.timestep
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # 2f85.xml asks for elliptic cones
     spec.option.impratio = 10.0  # and a high impratio (firm, non-slipping pads)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # ur5e.xml's integrator
+
+
+def checker_spec(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """A copy of ``spec`` for collision queries: the gripper's collision meshes become boxes.
+
+    Each box is the compiler's axis-aligned bounding box of its mesh (``fitaabb``), so it encloses
+    the mesh: the check stays conservative and box-box tests are several times cheaper than the
+    mesh (convex hull) tests of the physics model. Geom order is unchanged.
+    """
+    out = spec.copy()
+    out.compiler.fitaabb = True
+    for geom in out.geoms:
+        collides = geom.contype != 0 or geom.conaffinity != 0
+        in_robot = geom.parent.name.startswith(ARM_PREFIX)
+        if collides and in_robot and geom.type == mujoco.mjtGeom.mjGEOM_MESH:
+            geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    return out
 
 
 def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
@@ -63,7 +80,7 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = "dmptamp_scene"
     spec.compiler.degree = False
-    _options(spec, settings)
+    set_options(spec, settings)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     spec.stat.center = [config.base_to_grid, 0.0, config.table_height]
@@ -72,7 +89,7 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
     arm = mujoco.MjSpec.from_file(str(ur5e_xml()))
     grip = mujoco.MjSpec.from_file(str(robotiq_2f85_xml()))
     for s in (arm, grip):
-        _options(s, settings)
+        set_options(s, settings)
     arm.delete(arm.key("home"))  # its qpos covers the arm alone; the world sets its own home
     arm.site("attachment_site").attach_body(grip.worldbody.first_body(), "gripper/", "")
 

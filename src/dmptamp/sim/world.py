@@ -8,7 +8,6 @@ contact filters make every robot geom collide with the table and the cubes only,
 from __future__ import annotations
 
 import contextlib
-import copy
 import enum
 import logging
 import math
@@ -24,7 +23,7 @@ import numpy as np
 from dmptamp.errors import Registry, SceneError, SimError
 from dmptamp.sim import scene as S
 from dmptamp.sim.config import Cell, SceneConfig, SimSettings, footprint
-from dmptamp.sim.kinematics import select_branch, ur5e_ik_all
+from dmptamp.sim.kinematics import sweep_bounds, ur5e_ik_all, ur5e_ik_path
 
 log = logging.getLogger(__name__)
 
@@ -199,10 +198,7 @@ def _analytic_ur5e(
     """Closed-form UR5e IK of every waypoint, one continuous branch (see kinematics.py)."""
     T = world.flange_targets(tips, yaws)
     T06 = np.linalg.inv(world._base2world) @ T
-    qs_all, ok = ur5e_ik_all(T06)
-    qs, i_failed, msg = select_branch(
-        qs_all, ok, q_start, world.joint_limits, world.settings.max_ik_step
-    )
+    qs, i_failed, msg = ur5e_ik_path(T06, q_start, world.joint_limits, world.settings.max_ik_step)
     if qs is None:
         return IKResult(Status.IK_FAILED, np.zeros((0, 6)), i_failed, msg)
     return IKResult(Status.SUCCESS, qs)
@@ -259,6 +255,7 @@ class World:
         self._ik_fn: IKSolverFn = IK_SOLVERS.lookup(self.settings.ik_solver)  # type: ignore[assignment]
         spec = S.build_spec(self.config, self.settings)
         self.model = spec.compile()
+        self._check_spec_model = S.checker_spec(spec).compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
@@ -305,6 +302,11 @@ class World:
         self._mink: Any = None
         self._proxy_cube: str | None = None
         self._lift_xy: np.ndarray | None = None
+        self._active_robot = np.zeros(0, dtype=int)
+        self._active_axial = np.zeros(0, dtype=bool)
+        self._active_radius = np.zeros(0)
+        self._active_half = np.zeros(0)
+        self._active_rbound = np.zeros(0)
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)
@@ -327,7 +329,9 @@ class World:
         return T
 
     def _build_checker(self) -> None:
-        m = copy.deepcopy(self.model)
+        m = self._check_spec_model
+        if m.ngeom != self.model.ngeom:
+            raise SimError("checker model differs from the physics model in its geoms")
         robot = self._robot_geom.copy()
         # The base and the shoulder only turn about the vertical axis at the mount: never checked.
         for name in (S.ARM_PREFIX + "base", S.ARM_PREFIX + "shoulder_link"):
@@ -338,15 +342,17 @@ class World:
             env[g] = True
         m.geom_contype[:] = np.where(robot, 1, 0)
         m.geom_conaffinity[:] = np.where(env, 1, 0)
-        m.geom_margin[:] = np.where(robot, self.settings.sweep_margin, 0.0)
+        m.geom_margin[:] = np.where(robot, LOOKAHEAD, 0.0)
         m.geom_gap[:] = 0.0
         self._proxy = m.geom(S.HELD_PROXY).id
-        m.geom_margin[self._proxy] = self.settings.sweep_margin
+        m.geom_margin[self._proxy] = LOOKAHEAD
         m.geom_sameframe[self._proxy] = 0  # its pose in the body is set at run time
         self._check_model = m
         self._check_data = mujoco.MjData(m)
         self._check_robot = robot
         self._check_env = env
+        self._env_set = {int(g) for g in np.flatnonzero(env)}
+        self._zone_half = self.cell_square_side / 2 + 0.005
 
     def _check_reachability(self) -> None:
         bad: list[Cell] = []
@@ -411,6 +417,8 @@ class World:
 
             arm = mujoco.MjSpec.from_file(str(S.ur5e_xml()))
             grip = mujoco.MjSpec.from_file(str(S.robotiq_2f85_xml()))
+            for s in (arm, grip):
+                S.set_options(s, self.settings)
             arm.delete(arm.key("home"))
             arm.site("attachment_site").attach_body(grip.worldbody.first_body(), "gripper/", "")
             model = arm.compile()
@@ -566,8 +574,18 @@ class World:
             on = self._check_env[g] and name != held
             m.geom_conaffinity[g] = 1 if on else 0
         self._proxy_cube = held
+        robot = self._check_robot.copy()
+        robot[self._proxy] = held is not None
+        self._active_robot = np.flatnonzero(robot)
+        types = m.geom_type[self._active_robot]
+        self._active_axial = (types == mujoco.mjtGeom.mjGEOM_CAPSULE) | (
+            types == mujoco.mjtGeom.mjGEOM_CYLINDER
+        )
+        self._active_radius = m.geom_size[self._active_robot, 0]
+        self._active_half = m.geom_size[self._active_robot, 1]
         if held is None:
             m.geom_contype[self._proxy] = 0
+            self._active_rbound = m.geom_rbound[self._active_robot].copy()
             return
         rel = self._held_rel
         if rel is None or held != self.held:
@@ -587,6 +605,7 @@ class World:
         m.geom_rbound[self._proxy] = float(np.linalg.norm(m.geom_size[self._proxy]))
         m.geom_aabb[self._proxy] = np.concatenate([np.zeros(3), m.geom_size[self._proxy]])
         m.geom_contype[self._proxy] = 1
+        self._active_rbound = m.geom_rbound[self._active_robot].copy()
 
     def _current_rel(self, cube: str) -> np.ndarray:
         b = self._cube_body[cube]
@@ -613,63 +632,111 @@ class World:
         q: np.ndarray,
         pick_target: str | None,
         place_cell: Cell | None,
-    ) -> tuple[int, int] | None:
+        *,
+        skip_above: float | None = None,
+    ) -> tuple[int, int] | float:
+        """Check one configuration of the checker model.
+
+        Returns the first geom pair closer than the safety margin, or else a lower bound on the
+        distance between the robot (held cube included) and the environment [m], capped at the
+        look-ahead margin (and at twice the safety margin where an allowed contact is near). With
+        ``skip_above`` (the environment's top, z [m]), a configuration whose robot geoms all lie
+        higher than that returns the vertical gap without running the collision detector.
+        """
         m, d = self._check_model, self._check_data
+        safety = self.settings.sweep_margin
         d.qpos[self._arm_qpos] = q
         mujoco.mj_kinematics(m, d)
+        if skip_above is not None:
+            # lowest point: capsules and cylinders by their axis, other geoms by their sphere
+            idx = self._active_robot
+            low = d.geom_xpos[idx, 2] - np.where(
+                self._active_axial,
+                np.abs(d.geom_xmat[idx, 8]) * self._active_half + self._active_radius,
+                self._active_rbound,
+            )
+            gap = float(low.min()) - skip_above
+            if gap > LOOKAHEAD:
+                return gap
         mujoco.mj_collision(m, d)
-        for i in range(d.ncon):
-            g1, g2 = self._contact_pair(d, i)
-            if pick_target is not None and g2 == self._cube_geom[pick_target]:
-                tip = d.site_xpos[self._tcp]
-                cube = d.xpos[self._cube_body[pick_target]]
-                if np.hypot(*(tip[:2] - cube[:2])) < 0.015:
-                    continue  # closing around the cube to be grasped
-            if g1 == self._proxy and g2 == self._table:
-                xy = d.geom_xpos[self._proxy][:2]
-                half = self.cell_square_side / 2 + 0.005
-                if self._lift_xy is not None and (np.abs(xy - self._lift_xy) <= half).all():
-                    continue  # lifting the held cube off the table where it stood
-                target = None if place_cell is None else self.cell_centre(place_cell)
-                if target is not None and (np.abs(xy - target) <= half).all():
-                    continue  # setting the held cube down in its target cell
-            return g1, g2
-        return None
+        n = d.ncon
+        if n == 0:
+            return LOOKAHEAD
+        con = d.contact
+        g1s, g2s, dists = con.geom1.tolist(), con.geom2.tolist(), con.dist.tolist()
+        env_set = self._env_set
+        clearance = LOOKAHEAD
+        # An allowed contact stays allowed only inside its zone: the step is capped by the
+        # distance to the zone's edge (no point moves further than the bound).
+        zone_left = LOOKAHEAD
+        pick_ok: bool | None = None
+        table_ok: bool | None = None
+        for i in range(n):
+            a, b = g1s[i], g2s[i]
+            if a in env_set:
+                a, b = b, a
+            if pick_target is not None and b == self._cube_geom[pick_target]:
+                if pick_ok is None:
+                    tip = d.site_xpos[self._tcp]
+                    cube = d.xpos[self._cube_body[pick_target]]
+                    off = math.hypot(tip[0] - cube[0], tip[1] - cube[1])
+                    pick_ok = off < PICK_ZONE
+                    if pick_ok:
+                        zone_left = min(zone_left, PICK_ZONE - off)
+                if pick_ok:  # closing around the cube to be grasped
+                    continue
+            if a == self._proxy and b == self._table:
+                if table_ok is None:
+                    left = self._proxy_zone_left(d, place_cell)
+                    table_ok = left > 0.0
+                    if table_ok:
+                        zone_left = min(zone_left, left)
+                if table_ok:  # off the table where it stood, or down in the target cell
+                    continue
+            if dists[i] < safety:
+                return a, b
+            clearance = min(clearance, dists[i])
+        # the zone cap is a distance the path may move, the clearance one that keeps the margin
+        return min(clearance, zone_left + safety)
 
-    def _sweep_samples(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Configurations to check and the waypoint each belongs to (swept-margin sampling).
+    def _proxy_zone_left(self, d: mujoco.MjData, place_cell: Cell | None) -> float:
+        """How far the held cube's centre is inside its lift square or the target cell's square
+        (L̂ + 0.01 plus 5 mm), or <= 0 if in neither [m]."""
+        xy = d.geom_xpos[self._proxy][:2]
+        half = self._zone_half
+        left = -1.0
+        if self._lift_xy is not None:
+            left = half - float(np.abs(xy - self._lift_xy).max())
+        if place_cell is not None:
+            left = max(left, half - float(np.abs(xy - self.cell_centre(place_cell)).max()))
+        return left
 
-        A bound on how far any robot point moves between two configurations is
-        Σ_j |Δq_j| r_j with r_j the largest distance of the robot from joint j's axis; the path
-        is sampled so that this bound stays below twice the check margin, interpolating where a
-        single step is longer.
-        """
-        dq = np.abs(np.diff(qs, axis=0))
-        step = dq @ REACH_BOUND  # (n-1,) [m]
+    def _densify(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The path with extra configurations wherever one step may move a point further than
+        twice the margin; returns (configs (m, 6), owning waypoint (m,), cumulative bound (m,))."""
+        step = sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT)  # (n-1,) [m]
         spacing = 2.0 * self.settings.sweep_margin
         n_sub = np.maximum(1, np.ceil(step / spacing).astype(int))
-        # Accumulate small steps: keep a waypoint when the motion since the last kept one exceeds
-        # the spacing; subdivide steps that exceed it alone.
-        samples = [qs[0]]
-        owners = [0]
-        acc = 0.0
-        for i in range(1, len(qs)):
-            s = step[i - 1]
-            if n_sub[i - 1] > 1:
-                for k in range(1, n_sub[i - 1] + 1):
-                    samples.append(qs[i - 1] + (qs[i] - qs[i - 1]) * (k / n_sub[i - 1]))
-                    owners.append(i)
-                acc = 0.0
-                continue
-            acc += s
-            if acc >= spacing or i == len(qs) - 1:
-                if acc > spacing and owners[-1] != i - 1:
-                    samples.append(qs[i - 1])
-                    owners.append(i - 1)
-                samples.append(qs[i])
-                owners.append(i)
-                acc = 0.0
-        return np.array(samples), np.array(owners)
+        if (n_sub == 1).all():
+            cum = np.concatenate([[0.0], np.cumsum(step)])
+            return qs, np.arange(len(qs)), cum
+        i_prev = np.repeat(np.arange(len(qs) - 1), n_sub)
+        starts = np.cumsum(n_sub) - n_sub
+        frac = (np.arange(len(i_prev)) - np.repeat(starts, n_sub) + 1) / np.repeat(n_sub, n_sub)
+        dense = qs[i_prev] + (qs[i_prev + 1] - qs[i_prev]) * frac[:, None]
+        dense = np.concatenate([qs[:1], dense])
+        owners = np.concatenate([[0], i_prev + 1])
+        cum = np.concatenate([[0.0], np.cumsum(np.repeat(step / n_sub, n_sub))])
+        return dense, owners, cum
+
+    def _env_top(self, held: str | None) -> float:
+        """Highest point of the table and of every cube but the held one, z [m]."""
+        d, m = self._check_data, self._check_model
+        top = self.table_height
+        for name, g in self._cube_geom.items():
+            if name != held:
+                top = max(top, float(d.geom_xpos[g, 2] + m.geom_rbound[g]))
+        return top
 
     def validate(
         self,
@@ -682,9 +749,13 @@ class World:
         """Check a joint trajectory for collisions before executing it.
 
         The arm, the gripper and the held cube are checked against the table and the cubes,
-        with a margin and a swept sampling (:meth:`_sweep_samples`), except the cube to be grasped
-        at the end of a pick (when the TCP is within 15 mm of it in XY) and the table under the
-        target cell at the end of a place.
+        with a margin m, except the cube to be grasped at the end of a pick (when the TCP is
+        within 15 mm of it in XY), and the table under the held cube where it is lifted and in
+        the target cell at the end of a place. The path is checked at configurations no more than
+        2m of motion apart (:func:`~dmptamp.sim.kinematics.sweep_bounds` bounds how far any
+        point moves), so a collision between two checks would have shown within the margin;
+        where every robot geom lies higher than the environment's top by c, the next check is c of
+        motion further (conservative advancement).
 
         Args:
             qs: Joint trajectory, shape (n, 6) [rad].
@@ -706,25 +777,36 @@ class World:
         held = self.held if held is None else held
         self._sync_checker()
         self._set_proxy(held)
-        samples, owners = self._sweep_samples(qs)
         self._lift_xy = None
         if held is not None:
             d = self._check_data
             d.qpos[self._arm_qpos] = qs[0]
             mujoco.mj_kinematics(self._check_model, d)
             self._lift_xy = np.array(d.geom_xpos[self._proxy][:2])
-        for k in range(len(samples)):
-            hit = self._check_config(samples[k], pick_target, place_cell)
-            if hit is not None:
-                pair = (self._geom_label(hit[0]), self._geom_label(hit[1]))
+        dense, owners, cum = self._densify(qs)
+        top = self._env_top(held)
+        safety = self.settings.sweep_margin
+        k, n_checked, last = 0, 0, len(dense) - 1
+        while True:
+            out = self._check_config(dense[k], pick_target, place_cell, skip_above=top)
+            n_checked += 1
+            if isinstance(out, tuple):
+                pair = (self._geom_label(out[0]), self._geom_label(out[1]))
+                i = int(owners[k])
                 return ValidationResult(
                     Status.COLLISION,
-                    int(owners[k]),
+                    i,
                     pair,
-                    f"{pair[0]} hits {pair[1]} at waypoint {int(owners[k])}",
-                    k + 1,
+                    f"{pair[0]} hits {pair[1]} at waypoint {i}",
+                    n_checked,
                 )
-        return ValidationResult(Status.SUCCESS, n_checked=len(samples))
+            if k == last:
+                return ValidationResult(Status.SUCCESS, n_checked=n_checked)
+            # Conservative advancement: with clearance c at this configuration, nothing can come
+            # closer than the safety margin before the path has moved any point by c - safety.
+            reach = max(out - safety, 0.0)
+            k_next = int(np.searchsorted(cum, cum[k] + reach, side="right")) - 1
+            k = min(last, max(k + 1, k_next))
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
@@ -743,7 +825,7 @@ class World:
         if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
             return False
         self._lift_xy = None
-        return self._check_config(q, None, None) is None
+        return not isinstance(self._check_config(q, None, None), tuple)
 
     # -- execution ----------------------------------------------------------------------------
 
@@ -1054,7 +1136,12 @@ class _Recorder:
             self.next_t = t + 1.0 / self.fps
 
 
-# Largest distance of any robot point (held cube included) from each joint axis [m]: the UR5e's
-# link lengths plus the gripper and a held cube (0.425 + 0.392 + 0.13 + 0.26 for the shoulder).
-REACH_BOUND = np.array([1.2, 1.2, 0.8, 0.45, 0.35, 0.12])
+# Largest distance of any robot point from the nearest DH frame origin or the TCP [m]: the
+# capsules' radius (0.06), the open fingers (0.058 from the TCP axis) and a held cube's corner
+# (at most 0.083 from its centre for L̂ = 0.048, Ĥ = 0.15), rounded up.
+SWEEP_EXTENT = 0.09
+# Distance up to which the checker reports contacts (the collision detector's margin), the
+# largest step of the conservative advancement near obstacles [m].
+LOOKAHEAD = 0.05
+PICK_ZONE = 0.015  # TCP within this of a pick target's centre (XY): contacts with it allowed [m]
 MIN_TIP_HEIGHT = 0.01  # lowest TCP height above the table the reachability check asks for [m]

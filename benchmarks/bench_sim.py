@@ -1,0 +1,97 @@
+"""Speed of the simulated world per movement: IK, collision validation, physics.
+
+    .venv/bin/python benchmarks/bench_sim.py
+
+Targets (issue 3): per movement, IK of a 200-waypoint trajectory <= 2 ms, its validation <= 2 ms,
+simulating a 2 s movement <= 0.5 s wall; a whole 8-action task (16 movements) has an online
+budget of 50 ms for IK + validation. Prints medians (the machine is shared: compare ratios).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+from dmptamp.sim import SceneConfig, SimSettings, Status, World
+from dmptamp.sim.motions import arch_path
+
+
+def median_ms(fn: Callable[[], object], repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1000.0 * statistics.median(times)
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    world = World(SceneConfig())
+    build_s = time.perf_counter() - t0
+    obs = world.observe()
+    cube = obs.cubes["cube3"]
+    pick_tips = arch_path(obs.tip, cube.pos, 0.07)
+    pick = world.ik(pick_tips, cube.yaw)
+    assert pick.status is Status.SUCCESS
+
+    print(f"world build (compile + checker + settle): {build_s * 1000:.0f} ms")
+    ik_ms = median_ms(lambda: world.ik(pick_tips, cube.yaw), 200)
+    val_pick_ms = median_ms(lambda: world.validate(pick.qs, pick_target="cube3"), 200)
+    n_pick = world.validate(pick.qs, pick_target="cube3").n_checked
+
+    # execute the pick for real, grasp, then time the place movement's IK and validation
+    ex = world.execute(pick.qs, 2.0, pick_target="cube3")
+    walls = [ex.wall_s]
+    rtf = [ex.sim_s / ex.wall_s]
+    assert world.grasp().status is Status.SUCCESS
+    goal = np.r_[world.cell_centre((2, 2)), world.table_height + 0.02]
+    place_tips = arch_path(world.tip_position(), goal, 0.09)
+    place = world.ik(place_tips, 0.0)
+    assert place.status is Status.SUCCESS
+    ik_place_ms = median_ms(lambda: world.ik(place_tips, 0.0), 200)
+    val_place_ms = median_ms(lambda: world.validate(place.qs, place_cell=(2, 2)), 200)
+    n_place = world.validate(place.qs, place_cell=(2, 2)).n_checked
+    snap = world.snapshot()
+    for _ in range(5):
+        world.restore(snap)
+        ex = world.execute(place.qs, 2.0)
+        assert ex.status is Status.SUCCESS, ex
+        walls.append(ex.wall_s)
+        rtf.append(ex.sim_s / ex.wall_s)
+
+    print(
+        f"IK, 200 waypoints (analytic_ur5e):  pick {ik_ms:.2f} ms, place {ik_place_ms:.2f} ms"
+        "   [target <= 2 ms]"
+    )
+    print(
+        f"validation, 200 waypoints:          pick {val_pick_ms:.2f} ms ({n_pick} configs), "
+        f"place {val_place_ms:.2f} ms ({n_place} configs)   [target <= 2 ms]"
+    )
+    wall = statistics.median(walls)
+    print(
+        f"execute a 2 s movement (+0.2 s settle): {wall * 1000:.0f} ms wall, real-time factor "
+        f"{statistics.median(rtf):.1f}x   [target <= 500 ms]"
+    )
+    per_movement = (ik_ms + ik_place_ms) / 2 + (val_pick_ms + val_place_ms) / 2
+    print(f"16 movements, IK + validation: {16 * per_movement:.1f} ms   [online budget 50 ms]")
+
+    # mink (differential IK) on the same pick path, for the choice of the default solver
+    mink_world = World(SceneConfig(), SimSettings(ik_solver="mink"))
+    t1 = time.perf_counter()
+    res = mink_world.ik(pick_tips, cube.yaw)
+    mink_ms = (time.perf_counter() - t1) * 1000
+    print(
+        f"IK, 200 waypoints (mink): {mink_ms:.0f} ms, {res.status.value} "
+        f"(analytic is {mink_ms / ik_ms:.0f}x faster)"
+    )
+
+
+if __name__ == "__main__":
+    main()
