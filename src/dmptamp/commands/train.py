@@ -121,15 +121,18 @@ def run(args: argparse.Namespace) -> int:
     rls = config.library.rl_values
     bar = tqdm(desc="PI² updates", unit="update", file=sys.stderr, disable=args.no_progress)
     best = [0.0] * len(rls)
+    count = [0]
 
     def progress(stage: str, i_run: int, update: int, rc: float) -> None:
         if stage == "pi2":
-            bar.update(1)
             best[i_run] = max(best[i_run], rc)
-            if update % 200 == 0:
+            count[0] += 1
+            if count[0] % 250 == 0:  # the bar itself costs more than an update
                 shown = " ".join(f"{b:.2f}" for b in best)
                 bar.set_postfix_str(f"best r_c per r_L: {shown}", refresh=False)
+                bar.update(250)
         elif stage == "policy":
+            bar.update(count[0] % 250)
             bar.set_postfix_str("fitting the network")
 
     try:
