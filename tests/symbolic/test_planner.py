@@ -197,3 +197,19 @@ def test_larger_world_5x5_with_24_cubes_plans() -> None:
     assert res.status is PlanStatus.SOLVED and res.engine == "inprocess"
     validate_plan(task, res.actions)
     assert len(res.actions) >= optimal_plan_length(task)
+
+
+def test_a_plan_that_fails_validation_is_never_returned(monkeypatch) -> None:
+    """A planner answer that breaks the model (here: a forged one) ends as INVALID_PLAN."""
+    import dmptamp.symbolic.planner as planner
+
+    task = Task(2, 2, {"a": (0, 0), "b": (0, 1)}, {"a": (1, 1)})
+
+    def forged(problem, mode, deadline):
+        steps = (("pickplace", "cell-0-0", "cell-0-1", "a"),)  # onto b's cell
+        return planner._Outcome(PlanStatus.SOLVED, steps, 0.0, "forged", {})
+
+    monkeypatch.setattr(planner, "_run_inprocess", forged)
+    res = plan_task(task, engine="inprocess")
+    assert res.status is PlanStatus.INVALID_PLAN
+    assert res.actions == () and res.steps == () and "holds cube b" in res.message
