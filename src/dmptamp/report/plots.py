@@ -17,6 +17,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.ticker import MaxNLocator
 
 KIND_STYLE = {
     "pick": ("tab:blue", "o", "pick"),
@@ -107,6 +108,7 @@ def plot_timing(results_list: Sequence[Mapping[str, Any]], path: str | Path) -> 
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         ax.set_ylim(bottom=0)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)

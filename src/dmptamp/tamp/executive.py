@@ -50,6 +50,9 @@ log = logging.getLogger(__name__)
 STAGES = ("observe", "encode", "policy", "rollout", "ik", "validate", "execute", "check")
 ONLINE_STAGES = tuple(s for s in STAGES if s != "execute")
 MOTION_STAGES = ("encode", "policy", "rollout", "ik", "validate")
+#: XY distance [m] from a just-released cube within which the open gripper may touch it (the
+#: simulator's pick zone, ``dmptamp.sim.world.PICK_ZONE``, slightly inside it).
+RELEASE_ZONE = 0.014
 
 
 class ShapePolicyLike(Protocol):
@@ -202,8 +205,14 @@ class DmpTampSolver:
         held: str | None = None,
         pick_target: str | None = None,
         place_cell: Cell | None = None,
+        released: tuple[str, np.ndarray] | None = None,
     ) -> np.ndarray | None:
-        """Find a validated joint trajectory for one movement, trying fallback shapes."""
+        """Find a validated joint trajectory for one movement, trying fallback shapes.
+
+        ``released`` names the cube the open gripper still surrounds at the start (the cube just
+        placed) and its centre XY: while the tip stays within the simulator's pick zone of it,
+        contacts with it are allowed, as they are when closing around a cube at the end of a pick.
+        """
         from dmptamp.sim import Status
 
         if inputs is None:
@@ -234,9 +243,7 @@ class DmpTampSolver:
                 continue
             if self.config.executive.check_collisions:
                 with timer("validate"):
-                    val = world.validate(
-                        ik.qs, held=held, pick_target=pick_target, place_cell=place_cell
-                    )
+                    val = self._validate(world, ik.qs, ys, held, pick_target, place_cell, released)
                 if val.status != Status.SUCCESS:
                     tried.update(
                         status=val.status.value,
@@ -255,6 +262,32 @@ class DmpTampSolver:
         record.status = "no_valid_shape"
         record.message = f"none of {n} shapes gave a valid trajectory"
         return None
+
+    @staticmethod
+    def _validate(
+        world: World,
+        qs: np.ndarray,
+        ys: np.ndarray,
+        held: str | None,
+        pick_target: str | None,
+        place_cell: Cell | None,
+        released: tuple[str, np.ndarray] | None,
+    ) -> Any:
+        """``world.validate``, split where the tip leaves the zone of a just-released cube."""
+        k = 0
+        if released is not None:
+            dist = np.hypot(*(ys[:, :2] - released[1]).T)
+            outside = np.flatnonzero(dist >= RELEASE_ZONE)
+            k = int(outside[0]) if len(outside) else len(ys) - 1
+        if released is None or k == 0:
+            return world.validate(qs, held=held, pick_target=pick_target, place_cell=place_cell)
+        first = world.validate(qs[: k + 1], held=held, pick_target=released[0])
+        if first.status.value != "success" or k == len(qs) - 1:
+            return first
+        rest = world.validate(qs[k:], held=held, pick_target=pick_target, place_cell=place_cell)
+        if rest.status.value != "success" and rest.i_step is not None:
+            return dataclasses.replace(rest, i_step=rest.i_step + k)
+        return rest
 
     # ----------------------------------------------------------------------------- movements
     def _pick(
@@ -283,8 +316,26 @@ class DmpTampSolver:
             inputs=(inputs.rc, inputs.rl) if inputs else None,
             l_d=l_d,
         )
+        # the cube just placed, if the open gripper still surrounds it
+        released = next(
+            (
+                (name, np.asarray(p.pos[:2], float))
+                for name, p in obs.cubes.items()
+                if name != cube and np.hypot(*(p.pos[:2] - start[:2])) < RELEASE_ZONE
+            ),
+            None,
+        )
         qs = self._ground(
-            world, obs.q, start, goal, (yaw_now, yaw_goal), inputs, record, timer, pick_target=cube
+            world,
+            obs.q,
+            start,
+            goal,
+            (yaw_now, yaw_goal),
+            inputs,
+            record,
+            timer,
+            pick_target=cube,
+            released=released,
         )
         if qs is None:
             return record, yaw_now
