@@ -73,3 +73,19 @@ def test_lmcut_is_admissible_and_matches_pyperplan() -> None:
         assert h == PyperplanLmCut(grounded)(make_root_node(grounded.initial_state))
     goal_state = st.init | st.goal
     assert LMCutHeuristic(st)(goal_state) == 0
+
+
+NEGATIVE_DOMAIN = """(define (domain d) (:requirements :strips :negative-preconditions)
+ (:predicates (p) (q))
+ (:action a :parameters () :precondition (and (not (p))) :effect (and (p) (q))))"""
+NEGATIVE_PROBLEM = "(define (problem x) (:domain d) (:init) (:goal (q)))"
+
+
+def test_problems_outside_strips_go_to_fast_downward() -> None:
+    from dmptamp.symbolic import PddlError
+
+    res = plan_pddl(NEGATIVE_DOMAIN, NEGATIVE_PROBLEM)  # auto
+    assert res.status is PlanStatus.SOLVED and res.engine == "fast-downward"
+    assert res.steps == (("a",),)
+    with pytest.raises(PddlError, match="STRIPS with typing only"):
+        plan_pddl(NEGATIVE_DOMAIN, NEGATIVE_PROBLEM, engine="inprocess")

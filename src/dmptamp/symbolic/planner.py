@@ -509,12 +509,24 @@ def plan_pddl(
         if strips
         else ("fast-downward" if engine == "auto" else engine)
     )
+    note = ""
+    parsed_pp = None
     if chosen == "inprocess":
-        out = _run_inprocess(_pyperplan_parse(domain_text, problem_text), mode, deadline)
+        try:
+            parsed_pp = _pyperplan_parse(domain_text, problem_text)
+        except PddlError as exc:
+            if engine != "auto":
+                raise
+            # unified-planning read it, pyperplan's parser did not: say so and use Fast Downward
+            note = f"inprocess engine skipped ({exc}); "
+            log.warning("%s", note.rstrip("; "))
+            chosen = "fast-downward"
+    if parsed_pp is not None:
+        out = _run_inprocess(parsed_pp, mode, deadline)
     else:
         remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.01)
         out = _run_fast_downward(problem, mode, remaining)
-    status, message, steps = out.status, out.message, out.steps
+    status, message, steps = out.status, note + out.message, out.steps
     if status is PlanStatus.SOLVED:
         try:
             steps = _validate_steps(problem, steps)
