@@ -133,6 +133,7 @@ class ExecutionResult:
         sim_s: Simulated time [s].
         message: Explanation.
         bodies: The colliding pair on COLLISION.
+        tracking_error: Largest joint deviation from the reference during the movement [rad].
     """
 
     status: Status
@@ -140,6 +141,7 @@ class ExecutionResult:
     sim_s: float
     message: str = ""
     bodies: tuple[str, str] | None = None
+    tracking_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -255,7 +257,7 @@ class World:
         self._ik_fn: IKSolverFn = IK_SOLVERS.lookup(self.settings.ik_solver)  # type: ignore[assignment]
         spec = S.build_spec(self.config, self.settings)
         self.model = spec.compile()
-        self._check_spec_model = S.checker_spec(spec).compile()
+        self._check_spec_model = S.checker_model(self.model)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
@@ -295,6 +297,10 @@ class World:
             ]
         )
         self._cube_of_geom = {g: n for n, g in self._cube_geom.items()}
+        self._cube_index = np.full(m.ngeom, -1)
+        for i, name in enumerate(self.cube_names):
+            self._cube_index[self._cube_geom[name]] = i
+        self._track_err = 0.0
         self.held: str | None = None
         self._held_rel: np.ndarray | None = None  # cube pose in the TCP frame (4x4)
         self._recorder: _Recorder | None = None
@@ -829,51 +835,73 @@ class World:
 
     # -- execution ----------------------------------------------------------------------------
 
-    def _advance(self, n_steps: int, refs: np.ndarray | None = None) -> tuple[int, int] | None:
-        """Step the physics ``n_steps`` times; ``refs`` (k, 6) are arm ctrl targets spread evenly.
+    def _advance(
+        self, n_steps: int, ctrls: np.ndarray | None = None, refs: np.ndarray | None = None
+    ) -> tuple[int, int] | None:
+        """Step the physics ``n_steps`` times, one control update every ``control_dt``.
 
-        Returns the first unexpected contact (robot vs table/cubes, held cube vs other cubes).
+        Args:
+            n_steps: Physics steps.
+            ctrls: Arm servo targets, one row per control update, shape (k, 6) [rad]; with them
+                the contacts are watched and the first unexpected one (robot vs table or cubes,
+                held cube vs other cubes) stops the stepping and is returned.
+            refs: Reference joints of each control update, shape (k, 6) [rad], for the tracking
+                error (``self._track_err``).
         """
         m, d = self.model, self.data
         per = max(1, round(self.settings.control_dt / self.settings.timestep))
         done = 0
         k = 0
+        track = 0.0
         while done < n_steps:
-            if refs is not None:
-                d.ctrl[self._arm_act] = refs[min(k, len(refs) - 1)]
+            if ctrls is not None:
+                d.ctrl[self._arm_act] = ctrls[min(k, len(ctrls) - 1)]
             n = min(per, n_steps - done)
             mujoco.mj_step(m, d, nstep=n)
             done += n
+            if refs is not None:
+                err = float(np.abs(d.qpos[self._arm_qpos] - refs[min(k, len(refs) - 1)]).max())
+                track = max(track, err)
             k += 1
             if self._recorder is not None:
                 self._recorder.maybe_capture(self, d.time)
-            if refs is not None and d.ncon:
+            if ctrls is not None and d.ncon:
                 hit = self._unexpected_contact()
                 if hit is not None:
+                    if refs is not None:
+                        self._track_err = track
                     return hit
+        if refs is not None:
+            self._track_err = track
         return None
 
     def _unexpected_contact(self) -> tuple[int, int] | None:
+        """First contact of the robot with the table or a cube (not the held one or the pick
+        target), or of the held cube with another cube; vectorised over the contacts."""
         d = self.data
-        geoms = d.contact.geom[: d.ncon]
-        for g1, g2 in geoms:
-            g1, g2 = int(g1), int(g2)
-            r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
-            c1, c2 = self._cube_of_geom.get(g1), self._cube_of_geom.get(g2)
-            if r1 and r2:
-                continue
-            if r1 or r2:
-                other = g2 if r1 else g1
-                robot = g1 if r1 else g2
-                oc = self._cube_of_geom.get(other)
-                if other == self._table or (
-                    oc is not None and oc != self.held and oc != self._pick_target
-                ):
-                    return robot, other
-                continue
-            if c1 is not None and c2 is not None and self.held in (c1, c2):
-                return (g1, g2) if c1 == self.held else (g2, g1)
-        return None
+        g = d.contact.geom[: d.ncon]  # (n, 2)
+        robot = self._robot_geom[g]
+        cube = self._cube_index[g]  # -1 for non-cubes
+        held = -2 if self.held is None else self.cube_names.index(self.held)
+        target = -2 if self._pick_target is None else self.cube_names.index(self._pick_target)
+        one_robot = robot[:, 0] != robot[:, 1]
+        other = np.where(robot[:, 0], g[:, 1], g[:, 0])
+        other_cube = self._cube_index[other]
+        hit_robot = one_robot & (
+            (other == self._table)
+            | ((other_cube >= 0) & (other_cube != held) & (other_cube != target))
+        )
+        both_cubes = (cube[:, 0] >= 0) & (cube[:, 1] >= 0)
+        hit_held = both_cubes & ((cube[:, 0] == held) | (cube[:, 1] == held))
+        bad = hit_robot | hit_held
+        if not bad.any():
+            return None
+        i = int(np.argmax(bad))
+        if hit_robot[i]:
+            r = int(g[i, 0] if robot[i, 0] else g[i, 1])
+            return r, int(other[i])
+        first = int(g[i, 0] if cube[i, 0] == held else g[i, 1])
+        return first, int(g[i, 1] if first == g[i, 0] else g[i, 0])
 
     _pick_target: str | None = None
 
@@ -923,7 +951,7 @@ class World:
         vel[-1] = 0.0
         ctrl = ref + vel * (self._kd / self._kp)
         self._pick_target = pick_target
-        hit = self._advance(round(duration / st.timestep), ctrl)
+        hit = self._advance(round(duration / st.timestep), ctrl, ref)
         self._pick_target = None
         if hit is not None:
             self.data.ctrl[self._arm_act] = self.q
@@ -935,6 +963,7 @@ class World:
                 self.data.time - sim0,
                 f"{pair[0]} touched {pair[1]}",
                 pair,
+                self._track_err,
             )
         self.data.ctrl[self._arm_act] = qs[-1]
         self._advance(round(st.settle_time / st.timestep))
@@ -947,14 +976,22 @@ class World:
                 self.held = None
                 self._held_rel = None
                 return ExecutionResult(
-                    Status.DROPPED, wall, sim, f"{cube} moved {slip * 1000:.1f} mm in the gripper"
+                    Status.DROPPED,
+                    wall,
+                    sim,
+                    f"{cube} moved {slip * 1000:.1f} mm in the gripper",
+                    tracking_error=self._track_err,
                 )
         err = np.abs(self.q - qs[-1]).max()
         if err > st.tracking_tolerance:
             return ExecutionResult(
-                Status.TRACKING_ERROR, wall, sim, f"joint error {err:.3f} rad at the end"
+                Status.TRACKING_ERROR,
+                wall,
+                sim,
+                f"joint error {err:.3f} rad at the end",
+                tracking_error=self._track_err,
             )
-        return ExecutionResult(Status.SUCCESS, wall, sim)
+        return ExecutionResult(Status.SUCCESS, wall, sim, tracking_error=self._track_err)
 
     def _slip(self) -> float:
         if self.held is None or self._held_rel is None:
