@@ -32,3 +32,19 @@ def test_arch_over_row_default_scene() -> None:
 def test_arch_over_row_generalisation_scenes(seed: int) -> None:
     # block sizes L̂ 0.030..0.048 m, heights Ĥ 0.039..0.107 m, cells moved by e_v
     _check_transfer(generalisation_config(np.random.default_rng(seed)))
+
+
+def test_eight_moves_in_a_row_keep_the_symbolic_state_exact() -> None:
+    """Like a task: eight pick-and-places, each into the cell that is empty at the time."""
+    rng = np.random.default_rng(7)
+    world = World()
+    for _ in range(8):
+        obs = world.observe()
+        empty = next(c for c, n in obs.occupancy.items() if n is None)
+        full = [(c, n) for c, n in obs.occupancy.items() if n is not None]
+        cell, cube = full[int(rng.integers(len(full)))]
+        assert transfer(world, cube, empty).status is Status.SUCCESS
+        after = world.observe()
+        assert after.occupancy[empty] == cube and after.occupancy[cell] is None
+        assert after.partial == ()
+        assert sum(n is not None for n in after.occupancy.values()) == 8

@@ -169,6 +169,7 @@ class Snapshot:
     held_rel: np.ndarray | None
     eq_active: np.ndarray
     eq_data: np.ndarray
+    grasp_xy: np.ndarray | None = None
 
 
 def fold_yaw(yaw: float | np.ndarray) -> Any:
@@ -301,6 +302,9 @@ class World:
         for i, name in enumerate(self.cube_names):
             self._cube_index[self._cube_geom[name]] = i
         self._track_err = 0.0
+        self._version = 0  # bumped whenever the physics state changes
+        self._valid_key: tuple[int, str | None] | None = None
+        self._grasp_xy: np.ndarray | None = None  # where the held cube was lifted from
         self.held: str | None = None
         self._held_rel: np.ndarray | None = None  # cube pose in the TCP frame (4x4)
         self._recorder: _Recorder | None = None
@@ -458,6 +462,16 @@ class World:
     def tip_position(self) -> np.ndarray:
         """The TCP (between the pads, where a grasped cube's centre sits), shape (3,) [m]."""
         return np.array(self.data.site_xpos[self._tcp])
+
+    def held_offset(self) -> np.ndarray | None:
+        """Centre of the held cube minus the TCP, in world axes, shape (3,) [m], or None.
+
+        A physical grasp does not centre the cube exactly on the TCP (a millimetre or two); an
+        executive may subtract this from a place goal.
+        """
+        if self.held is None:
+            return None
+        return np.array(self.data.xpos[self._cube_body[self.held]]) - self.tip_position()
 
     def tip_yaw(self) -> float:
         """Current yaw of the gripper's closing axis from world Y about world Z [rad]."""
@@ -784,7 +798,10 @@ class World:
         self._sync_checker()
         self._set_proxy(held)
         self._lift_xy = None
-        if held is not None:
+        self._valid_key = None
+        if held is not None and held == self.held and self._grasp_xy is not None:
+            self._lift_xy = self._grasp_xy
+        elif held is not None:
             d = self._check_data
             d.qpos[self._arm_qpos] = qs[0]
             mujoco.mj_kinematics(self._check_model, d)
@@ -817,21 +834,31 @@ class World:
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
 
-    def is_valid(self, q: np.ndarray, held: str | None = None) -> bool:
-        """Single-configuration collision check (for sampling planners).
+    def is_valid(
+        self, q: np.ndarray, held: str | None = None, place_cell: Cell | None = None
+    ) -> bool:
+        """Single-configuration collision check (for sampling planners), within the margin.
+
+        The held cube may touch the table where it was grasped, and in ``place_cell`` if given.
+        The checker is re-synchronised with the physics only when the physics has moved or
+        ``held`` changed, so repeated calls cost one kinematics and collision pass.
 
         Args:
             q: Arm joints, shape (6,) [rad].
             held: The cube carried in the gripper (default: the world's held cube).
+            place_cell: A cell the held cube may rest in.
         """
         held = self.held if held is None else held
-        self._sync_checker()
-        self._set_proxy(held)
+        key = (self._version, held)
+        if key != self._valid_key:
+            self._sync_checker()
+            self._set_proxy(held)
+            self._valid_key = key
         q = np.asarray(q, dtype=float)
         if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
             return False
-        self._lift_xy = None
-        return not isinstance(self._check_config(q, None, None), tuple)
+        self._lift_xy = self._grasp_xy if held is not None and held == self.held else None
+        return not isinstance(self._check_config(q, None, place_cell), tuple)
 
     # -- execution ----------------------------------------------------------------------------
 
@@ -849,6 +876,7 @@ class World:
                 error (``self._track_err``).
         """
         m, d = self.model, self.data
+        self._version += 1
         per = max(1, round(self.settings.control_dt / self.settings.timestep))
         done = 0
         k = 0
@@ -974,6 +1002,7 @@ class World:
             if slip > st.slip_tolerance or not self._pads_touch(self.held):
                 cube = self.held
                 self.held = None
+                self._grasp_xy = None
                 self._held_rel = None
                 return ExecutionResult(
                     Status.DROPPED,
@@ -1032,6 +1061,7 @@ class World:
         cube = both[0]
         self.held = cube
         self._held_rel = self._current_rel(cube)
+        self._grasp_xy = np.array(self.data.xpos[self._cube_body[cube]][:2])
         if st.grasp_mode == "attach":
             self._activate_weld(cube)
         return GraspResult(Status.SUCCESS, cube)
@@ -1066,6 +1096,7 @@ class World:
         self.data.ctrl[self._arm_act] = self.q
         self._advance(round((st.open_time + st.settle_time) / st.timestep))
         self.held = None
+        self._grasp_xy = None
         self._held_rel = None
         if cube is not None and self._pads_touch(cube):
             self.held = cube
@@ -1088,6 +1119,7 @@ class World:
             held_rel=None if self._held_rel is None else self._held_rel.copy(),
             eq_active=np.array(d.eq_active),
             eq_data=np.array(m.eq_data),
+            grasp_xy=None if self._grasp_xy is None else self._grasp_xy.copy(),
         )
 
     def restore(self, snapshot: Snapshot) -> None:
@@ -1099,6 +1131,8 @@ class World:
         d.eq_active[:] = snapshot.eq_active
         self.held = snapshot.held
         self._held_rel = None if snapshot.held_rel is None else snapshot.held_rel.copy()
+        self._grasp_xy = None if snapshot.grasp_xy is None else snapshot.grasp_xy.copy()
+        self._version += 1
         mujoco.mj_forward(m, d)
 
     # -- rendering ----------------------------------------------------------------------------
