@@ -47,21 +47,25 @@ def stage_table(tasks: list[dict]) -> None:
     print(f"    online    {ms(float(np.median(online)))}  [{ms(float(online.max()))}]")
 
 
-def largest_grid(max_n: int = 8) -> tuple[int, str]:
-    """The largest n for which an n x n grid (pitch 0.10 x 0.15) builds, and why n + 1 fails."""
+def largest_grids(max_rows: int = 7, max_cols: int = 12) -> list[tuple[int, int, str]]:
+    """For each row count, the most columns whose grid (pitch 0.10 x 0.15) builds, and why one
+    more column (or row) fails: the simulator rejects cells the arm cannot reach top-down."""
     from dmptamp.sim import SceneConfig, World
 
-    best, why = 0, ""
-    for n in range(3, max_n + 1):
-        cells = [(r, c) for r in range(n) for c in range(n)]
-        cfg = SceneConfig.from_cells(n, n, {"cube1": cells[0]})
-        try:
-            World(cfg)
-        except SceneError as exc:
-            why = str(exc)
+    out = []
+    for rows in range(3, max_rows + 1):
+        best, why = 0, ""
+        for cols in range(3, max_cols + 1):
+            try:
+                World(SceneConfig.from_cells(rows, cols, {"cube1": (0, 0)}))
+            except SceneError as exc:
+                why = str(exc)
+                break
+            best = cols
+        out.append((rows, best, why))
+        if best == 0:
             break
-        best = n
-    return best, why
+    return out
 
 
 def main() -> None:
@@ -109,18 +113,24 @@ def main() -> None:
         )
 
     print("\n== 3. larger worlds (random start and goal, one cell empty)")
-    n_max, why = largest_grid()
-    print(f"  largest square grid the arm serves: {n_max} x {n_max}; next size fails: {why}")
-    sizes = sorted({4, 5, n_max})
+    grids = largest_grids()
+    for rows, cols, why in grids:
+        if cols:
+            print(f"  {rows} rows: at most {cols} columns; one more fails: {why}")
+        else:
+            print(f"  {rows} rows: no grid fits: {why}")
+    rows, cols, _ = max(grids, key=lambda g: g[0] * g[1])
+    print(f"  largest grid the arm serves: {rows} x {cols} ({rows * cols} cells)")
+    sizes = sorted({(4, 4), (5, 5), (rows, cols)})
     print("  grid   cubes  length  planning   online/task   online/action  exec(sim wall)  status")
-    for n in sizes:
-        rng = np.random.default_rng([2, n])
-        task = random_task(rng, n, n, n * n - 1, name=f"grid{n}")
-        spec = TaskSpec(task, Variation(), (2, n))
+    for nr, nc in sizes:
+        rng = np.random.default_rng([2, nr, nc])
+        task = random_task(rng, nr, nc, nr * nc - 1, name=f"grid{nr}x{nc}")
+        spec = TaskSpec(task, Variation(), (2, nr, nc))
         t = run_specs("large", [(spec, rng)], solver).to_dict()["tasks"][0]
         per_action = t["online_compute_s"] / max(t["plan_length"], 1)
         print(
-            f"  {n}x{n}  {n * n - 1:>5}  {t['plan_length']:>6}  {ms(t['task_planning_s'])}"
+            f"  {nr}x{nc}  {nr * nc - 1:>5}  {t['plan_length']:>6}  {ms(t['task_planning_s'])}"
             f"  {ms(t['online_compute_s'])}   {ms(per_action)}   {t['execution_s']:8.2f} s"
             f"      {t['status']}"
         )

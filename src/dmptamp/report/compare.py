@@ -144,7 +144,7 @@ def comparison_html(result: Mapping[str, Any], png_name: str) -> str:
                 else "dmptamp's offline training: "
             )
             + " ("
-            + ", ".join(f"{k} {v:.1f} s" for k, v in secs.items() if k != "total")
+            + ", ".join(f"{k} {v:.3g} s" for k, v in secs.items() if k != "total")
             + ")."
         )
     else:

@@ -8,6 +8,7 @@ Figs. 3.8/3.9, Table 3.4, the online-timing plots).
 from __future__ import annotations
 
 import html
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -194,4 +195,6 @@ def write_report(
         parts.append(f"<h2>{html.escape(str(res.get('experiment')))}: tasks</h2>")
         parts.append(_task_table(res))
     parts.append("</body></html>")
-    return atomic_write_text(out / "report.html", "\n".join(parts))
+    path = atomic_write_text(out / "report.html", "\n".join(parts))
+    os.chmod(path, 0o644)  # a page to open and share, not a private temp file
+    return path
