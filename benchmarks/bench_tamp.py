@@ -134,6 +134,16 @@ def main() -> None:
             f"  {ms(t['online_compute_s'])}   {ms(per_action)}   {t['execution_s']:8.2f} s"
             f"      {t['status']}"
         )
+        med = {
+            k: float(np.median([a["stages_s"][k] for a in t["actions"]]))
+            for k in STAGES
+            if k != "execute"
+        }
+        print(
+            "        per-action stage medians: "
+            + ", ".join(f"{k} {1e3 * v:.1f}" for k, v in med.items())
+            + " [ms]"
+        )
     print(f"\ntotal {time.perf_counter() - t0:.1f} s")
 
 
