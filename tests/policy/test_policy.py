@@ -67,6 +67,20 @@ def test_quality_bar_on_held_out_pairs(trained: tuple) -> None:
         assert m.d_g < 0.005
 
 
+def test_thesis_arches_do_not_sag_between_checkpoints(trained: tuple) -> None:
+    assert trained[0].quality.max_sag < 0.005
+
+
+def test_ijspeert_policy_meets_the_bar_with_calibration() -> None:
+    cfg = apply_overrides(
+        TrainConfig(), ["dmp.formulation=ijspeert", "library.rl_values=[0.3, 0.6]"]
+    )
+    result = train(cfg, seed=0)
+    assert all(r.status.value == "converged" for r in result.library.runs)
+    assert result.quality.passed
+    assert result.policy.formulation == "ijspeert"
+
+
 def test_bare_network_is_close(trained: tuple) -> None:
     """Without calibration the network alone is near, though not always within, the bar."""
     result, _ = trained

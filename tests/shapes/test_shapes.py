@@ -167,3 +167,14 @@ def test_lockstep_runs_equal_solo_runs() -> None:
     assert len({r.n_updates for r in solo.runs}) > 1  # runs stop at different updates
     assert np.array_equal(solo.dataset.weights, together.dataset.weights)
     assert np.array_equal(solo.dataset.rc, together.dataset.rc)
+
+
+def test_rc_between_sees_a_dip_between_the_checkpoints() -> None:
+    start, goal = np.zeros(3), np.array([0.21, 0.0, 0.0])
+    ys = _trapezoid(start, goal, 0.05)
+    assert measure_shape(ys, start, goal, 0.5).rc_between == pytest.approx(0.05 / 0.21)
+    s = np.linspace(0, 1, ys.shape[0])
+    ys[:, 2] -= 0.04 * np.exp(-(((s - 0.5) / 0.05) ** 2))  # a sag in the middle
+    m = measure_shape(ys, start, goal, 0.5)
+    assert m.rc == pytest.approx(0.05 / 0.21, abs=1e-3)  # the checkpoints do not see it
+    assert m.rc_between == pytest.approx(0.01 / 0.21, abs=1e-3)

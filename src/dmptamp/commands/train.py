@@ -162,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
         f"max d_g {q.max_goal_error:.4%} -> {'PASS' if q.passed else 'FAIL'}; "
         f"network alone: {qn.max_rc_error:.4f}, {qn.max_goal_error:.4%}"
     )
+    print(f"largest dip below H between the checkpoints: {q.max_sag:.4f} (r_c units)")
     not_converged = [r.rl for r in result.library.runs if r.status.value != "converged"]
     if not_converged:
         raise ShapeError(

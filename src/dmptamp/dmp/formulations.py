@@ -57,6 +57,10 @@ class Formulation(Protocol):
         """Basis matrix Φ, shape (n_steps, n_basis): f_n = Φ[n] @ θ."""
         ...
 
+    def basis_peaks(self, n_steps: int, n_basis: int) -> np.ndarray:
+        """Peak value of each basis function, shape (n_basis,)."""
+        ...
+
 
 @dataclass(frozen=True)
 class ThesisFormulation:
@@ -66,7 +70,7 @@ class ThesisFormulation:
     damping: float = 10.0  # thesis, dmp_6Dn4: D = 10
     stiffness: float = 25.0  # thesis: K = D²/4, critically damped
     overlap: float = 0.7  # thesis: neighbouring Gaussians cross at 0.7
-    exploration_scale: float = 1.0  # PI² σ is given in this formulation's weight units
+    exploration_scale: float = 1.0  # PI² σ (thesis: 0.04) is given for this formulation
 
     def basis(self, n_steps: int, n_basis: int) -> np.ndarray:
         """Φ[n, i] = exp(−(s_n − c_i)² / (2 w²)), s = linspace(0, 1, N), shape (N, n_basis)."""
@@ -75,6 +79,10 @@ class ThesisFormulation:
         dc = centres[1] - centres[0]
         width = math.sqrt(dc**2 / (-8.0 * math.log(self.overlap)))
         return np.exp(-((s[:, None] - centres[None, :]) ** 2) / (2.0 * width**2))
+
+    def basis_peaks(self, n_steps: int, n_basis: int) -> np.ndarray:
+        """Every Gaussian peaks at exactly 1."""
+        return np.ones(n_basis)
 
 
 @dataclass(frozen=True)
@@ -85,9 +93,10 @@ class IjspeertFormulation:
     damping: float = 25.0  # Ijspeert 2013: α_z = 25
     stiffness: float = 156.25  # α_z β_z with β_z = α_z / 4 (critically damped)
     phase_decay: float = 25.0 / 3.0  # α_x = α_z / 3 (common choice, e.g. dmpbbo, pydmps)
-    # Normalised, phase-gated basis functions need far larger weights for the same forcing
-    # (the demonstration's fit is ~100x the thesis's); PI²'s σ is multiplied by this.
-    exploration_scale: float = 50.0
+    # PI² explores in forcing units: σ_i = σ · exploration_scale / peak_i. The gated basis
+    # functions peak far below 1 late in the movement (x → 0), and the stiffer spring needs
+    # K/K_thesis = 156.25/25 = 6.25 times the forcing for the same deflection.
+    exploration_scale: float = 156.25 / 25.0
 
     def phase(self, n_steps: int) -> np.ndarray:
         """Canonical phase x_n = exp(−α_x n/(N−1)), shape (N,)."""
@@ -101,6 +110,11 @@ class IjspeertFormulation:
         widths = np.append(widths, widths[-1])
         psi = np.exp(-widths[None, :] * (x[:, None] - centres[None, :]) ** 2)
         return x[:, None] * psi / psi.sum(axis=1, keepdims=True)
+
+    def basis_peaks(self, n_steps: int, n_basis: int) -> np.ndarray:
+        """The largest sampled value of each gated basis function (1 early, ~1e-4 late)."""
+        peaks: np.ndarray = self.basis(n_steps, n_basis).max(axis=0)
+        return peaks
 
 
 FORMULATIONS["thesis"] = ThesisFormulation
@@ -194,6 +208,16 @@ class DMP:
     def n_basis(self) -> int:
         """Basis functions per dimension."""
         return self.config.n_basis
+
+    def exploration_scales(self) -> np.ndarray:
+        """Per-weight factors on PI²'s σ, shape (n_basis,): exploration in forcing units.
+
+        σ_i = σ · exploration_scale / peak_i, so every weight can move the forcing term by about
+        the same amount; for ``thesis`` all factors are 1 (the thesis's σ on the weights).
+        """
+        peaks = self.formulation.basis_peaks(self.n_steps, self.n_basis)
+        out: np.ndarray = self.formulation.exploration_scale / peaks
+        return out
 
     def _build_linear_map(self) -> LinearMap:
         n, nb = self.n_steps, self.n_basis

@@ -14,8 +14,8 @@ class PI2Config:
     Attributes:
         n_samples: Exploration samples K per update (thesis: 10).
         sigma: Exploration standard deviation σ per parameter (thesis: 0.04), in units of the
-            thesis formulation's weights; other formulations multiply it by their
-            ``exploration_scale``.
+            thesis formulation's weights; the shape library multiplies it per weight by the DMP's
+            ``exploration_scales()`` (all 1 for ``thesis``).
         eliteness: h of the cost-to-weight rule W = exp(−h (S − min S)/(max S − min S))
             (thesis: 10).
         covariance_decay: Factor applied to the exploration covariance after each update

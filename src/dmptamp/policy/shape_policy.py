@@ -93,16 +93,22 @@ class ShapePolicy:
         self.metadata = dict(metadata or {})
         self._demo_start, self._demo_goal = demo_endpoints(dmp_config)
         # Precomputed pieces of the linear map used by the calibration (demo geometry):
-        # x = b l + G θ_X, z = G θ_Z, y_T = b_N l + c·θ. The goal closure θ ← P θ + q (minimum
-        # norm along c) is folded into the maps, so the calibration costs three mat-vecs.
+        # x = b l + G θ_X, z = G θ_Z, y_T = b_N l + c·θ. The goal closure θ ← P θ + q (the
+        # minimum-norm change that zeroes the end error) is folded into the maps, so the
+        # calibration costs three mat-vecs.
+        # The norm is that of PI²'s exploration (weights scaled by the DMP's exploration
+        # scales; plain Euclidean for ``thesis``), so the closure moves the forcing, not
+        # whichever weight happens to be cheapest.
         lm = self.dmp.linear_map
         length = dmp_config.demo_length
         end = lm.g_y[-1]
-        proj = np.eye(nb) - np.outer(end, end) / float(end @ end)
+        metric = self.dmp.exploration_scales() ** 2
+        direction = metric * end / float(end @ (metric * end))
+        proj = np.eye(nb) - np.outer(direction, end)
         self._proj = proj
-        self._shift_x = end * (length - lm.b_y[-1] * length) / float(end @ end)
+        self._shift_x = direction * (length - lm.b_y[-1] * length)
         gt = lm.g_y.T  # (n_basis, n_steps)
-        self._proj_gt = np.ascontiguousarray(proj @ gt)  # θ ↦ trajectory after the closure
+        self._proj_gt = np.ascontiguousarray(proj.T @ gt)  # θ ↦ trajectory after the closure
         self._proj_g = np.ascontiguousarray(self._proj_gt.T)  # (n_steps, n_basis)
         self._x_base = lm.b_y * length + self._shift_x @ gt
         self._proj_block = np.zeros((2 * nb, 2 * nb))

@@ -48,13 +48,16 @@ class QualityReport:
     Attributes:
         max_rc_error: Largest |r_c measured − requested|.
         max_goal_error: Largest d_g.
+        max_sag: Largest r_c − r_c_between: how far a shape dips below H between its
+            checkpoints (not part of the bar; 0 for arches that do not sag).
         passed: Both below the bar (±0.02, 0.5 %).
-        per_rl: Rows {rl, max_rc_error, max_goal_error}.
+        per_rl: Rows {rl, max_rc_error, max_goal_error, max_sag}.
         n_checked: Number of (r_c, r_L) pairs.
     """
 
     max_rc_error: float
     max_goal_error: float
+    max_sag: float
     passed: bool
     per_rl: tuple[dict[str, float], ...]
     n_checked: int
@@ -64,6 +67,7 @@ class QualityReport:
         return {
             "max_rc_error": self.max_rc_error,
             "max_goal_error": self.max_goal_error,
+            "max_sag": self.max_sag,
             "rc_tolerance": RC_TOLERANCE,
             "goal_tolerance": GOAL_TOLERANCE,
             "passed": self.passed,
@@ -153,13 +157,16 @@ def evaluate_policy(
     rows: list[dict[str, float]] = []
     try:
         for rl in policy.trained_rl:
-            rc_err, goal_err = 0.0, 0.0
+            rc_err, goal_err, sag = 0.0, 0.0, 0.0
             for rc in rcs:
                 traj = policy.rollout(float(rc), rl, CHECK_START, CHECK_GOAL)
                 m = measure_shape(traj.ys, CHECK_START, CHECK_GOAL, rl, float(rc))
                 rc_err = max(rc_err, abs(m.rc - rc))
                 goal_err = max(goal_err, m.d_g)
-            rows.append({"rl": rl, "max_rc_error": rc_err, "max_goal_error": goal_err})
+                sag = max(sag, m.rc - m.rc_between)
+            rows.append(
+                {"rl": rl, "max_rc_error": rc_err, "max_goal_error": goal_err, "max_sag": sag}
+            )
     finally:
         policy.calibrate = saved
     max_rc = max(r["max_rc_error"] for r in rows)
@@ -167,6 +174,7 @@ def evaluate_policy(
     return QualityReport(
         max_rc_error=max_rc,
         max_goal_error=max_goal,
+        max_sag=max(r["max_sag"] for r in rows),
         passed=bool(max_rc <= RC_TOLERANCE and max_goal < GOAL_TOLERANCE),
         per_rl=tuple(rows),
         n_checked=len(rows) * len(rcs),
@@ -254,7 +262,7 @@ def train(
         cfg.library,
         rng,
         callback,
-        exploration_scale=dmp.formulation.exploration_scale,
+        exploration_scale=np.tile(dmp.exploration_scales(), 2),
         demo_weights=demo_weights,
     )
     t_pi2 = time.perf_counter() - t0

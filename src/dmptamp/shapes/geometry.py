@@ -86,6 +86,10 @@ class ShapeMeasures:
         d_h: Height error r_c(requested) − r_c(measured) (negative = safe), if a request was given.
         height: H [m].
         length: l_D, horizontal start → goal distance [m].
+        rc_between: The lowest height between the two checkpoints (steps whose along-path
+            coordinate lies in [p₁, p₂]) over l_D — the clearance the whole obstacle region gets
+            (dmptamp's addition; SPEC's H only looks at p₁ and p₂). Equals ``rc`` for an arch
+            that does not sag between its checkpoints.
     """
 
     rc: float
@@ -94,6 +98,7 @@ class ShapeMeasures:
     d_h: float | None
     height: float
     length: float
+    rc_between: float
 
 
 def path_frame(ys: np.ndarray, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -145,9 +150,19 @@ def measure_shape(
         raise ShapeInputError(f"ys must have shape (n_steps, 3), got {ys.shape}")
     u, h, length_arr = path_frame(ys, start, goal)
     length = float(length_arr)
-    fractions = np.array(checkpoint_fractions(rl))
-    height = float(heights_at(u, h, fractions * length).min())
+    points = np.array(checkpoint_fractions(rl)) * length
+    height = float(heights_at(u, h, points).min())
     rc = height / length
+    inside = (u >= points[0]) & (u <= points[1])
+    between = min(height, float(h[inside].min())) if inside.any() else height
     d_g = float(np.linalg.norm(np.asarray(goal, float) - ys[-1])) / length
     d_h = None if rc_requested is None else float(rc_requested) - rc
-    return ShapeMeasures(rc=rc, rl=float(rl), d_g=d_g, d_h=d_h, height=height, length=length)
+    return ShapeMeasures(
+        rc=rc,
+        rl=float(rl),
+        d_g=d_g,
+        d_h=d_h,
+        height=height,
+        length=length,
+        rc_between=between / length,
+    )

@@ -120,7 +120,7 @@ def run_pi2(
     library: LibraryConfig,
     rng: np.random.Generator,
     progress: Callable[[int, float], None] | None = None,
-    exploration_scale: float = 1.0,
+    exploration_scale: float | np.ndarray = 1.0,
 ) -> tuple[RunResult, dict[str, np.ndarray]]:
     """One PI² run for steepness ``rl``, from the demonstration up to H > H*.
 
@@ -132,7 +132,8 @@ def run_pi2(
         library: Cost and stopping settings.
         rng: Random generator of this run.
         progress: Called as progress(update, r_c) after each update.
-        exploration_scale: Multiplies ``pi2.sigma`` (formulation-dependent weight scale).
+        exploration_scale: Multiplies ``pi2.sigma``: a scalar or one factor per learned weight,
+            shape (2 n_basis,) (see :meth:`dmptamp.dmp.DMP.exploration_scales`).
 
     Returns:
         The run result and its samples (arrays rc, weights, goal_error).
@@ -211,7 +212,7 @@ def run_pi2_lockstep(
     library: LibraryConfig,
     rngs: list[np.random.Generator],
     progress: Progress | None = None,
-    exploration_scale: float = 1.0,
+    exploration_scale: float | np.ndarray = 1.0,
 ) -> list[tuple[RunResult, dict[str, np.ndarray]]]:
     """Independent PI² runs, one per r_L, advanced in lock-step (same results as :func:`run_pi2`).
 
@@ -228,7 +229,7 @@ def run_pi2_lockstep(
         library: Cost and stopping settings.
         rngs: One random generator per run.
         progress: Called as progress(run index, update, r_c) after each update of each run.
-        exploration_scale: Multiplies ``pi2.sigma``.
+        exploration_scale: Multiplies ``pi2.sigma`` (scalar or shape (2 n_basis,)).
 
     Returns:
         Per run, its result and samples (arrays rc, weights, goal_error).
@@ -332,7 +333,7 @@ def build_library(
     library: LibraryConfig,
     rng: np.random.Generator,
     progress: Progress | None = None,
-    exploration_scale: float = 1.0,
+    exploration_scale: float | np.ndarray = 1.0,
     demo_weights: np.ndarray | None = None,
     lockstep: bool = True,
 ) -> ShapeLibrary:
@@ -344,7 +345,8 @@ def build_library(
         library: r_L values, cost and stopping settings.
         rng: Random generator; each run gets its own child generator spawned from it.
         progress: Called as progress(run index, update, r_c) after each update.
-        exploration_scale: Multiplies ``pi2.sigma`` (formulation-dependent weight scale).
+        exploration_scale: Multiplies ``pi2.sigma``: a scalar or one factor per learned weight,
+            shape (2 n_basis,) (see :meth:`dmptamp.dmp.DMP.exploration_scales`).
         demo_weights: The demonstration's fitted weights (3, n_basis); fitted here if None.
         lockstep: Advance the runs together (:func:`run_pi2_lockstep`, faster; a run's seconds
             is then the wall time until it stopped) or one after the other (:func:`run_pi2`).
