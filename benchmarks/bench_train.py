@@ -45,10 +45,13 @@ def whole_process(n_runs: int) -> tuple[list[float], list[dict]]:
 
 
 def matmul_gflops() -> float:
-    """Sustained double-precision matmul throughput of this machine (one thread's share)."""
+    """Double-precision matmul throughput of one core (best of several repeats)."""
+    from threadpoolctl import threadpool_limits
+
     a = np.random.default_rng(0).standard_normal((400, 400))
-    n = 20
-    t = min(timeit.repeat(lambda: a @ a, number=n, repeat=3)) / n
+    n = 10
+    with threadpool_limits(1):  # the PI² loop runs on one core; threads only add contention
+        t = min(timeit.repeat(lambda: a @ a, number=n, repeat=7)) / n
     return 2 * 400**3 / t / 1e9
 
 
@@ -113,7 +116,7 @@ def main() -> None:
     gflops = matmul_gflops()
     floor, flops = update_floor(gflops)
     print(
-        f"floor: {flops:,} flops per update at {gflops:.1f} GFLOP/s (400x400 matmul) = "
+        f"floor: {flops:,} flops per update at {gflops:.1f} GFLOP/s (400x400 matmul, 1 core) = "
         f"{floor * 1e6:.2f} us -> measured is {per_update / floor:.0f}x the arithmetic floor "
         "(the rest is numpy call overhead on tiny arrays)"
     )
