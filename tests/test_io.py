@@ -43,3 +43,10 @@ def test_unserialisable_json_leaves_no_file(tmp_path: Path) -> None:
     with pytest.raises(TypeError):
         write_json(tmp_path / "x.json", {"f": object()})
     assert not (tmp_path / "x.json").exists()
+
+
+def test_written_files_get_the_ordinary_mode(tmp_path: Path) -> None:
+    path = write_json(tmp_path / "m.json", {})
+    plain = tmp_path / "plain"
+    plain.write_text("")
+    assert path.stat().st_mode & 0o777 == plain.stat().st_mode & 0o777
