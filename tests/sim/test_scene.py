@@ -2,9 +2,12 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dmptamp.errors import SceneError
 from dmptamp.sim import CubeSpec, SceneConfig, World
+from dmptamp.sim.config import generalisation_config
 
 
 def test_default_scene_is_spec_section_2() -> None:
@@ -52,3 +55,24 @@ def test_unreachable_cells_are_named() -> None:
     cfg = SceneConfig.from_cells(12, 3, {"a": (0, 0)})
     with pytest.raises(SceneError, match=r"\(11, 0\)"):
         World(cfg)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_generalisation_scenes_are_valid_and_in_range(seed: int) -> None:
+    cfg = generalisation_config(np.random.default_rng(seed))
+    sizes = {c.size for c in cfg.cubes}
+    heights = {c.height for c in cfg.cubes}
+    assert len(sizes) == 1 and len(heights) == 1
+    (size,), (height,) = sizes, heights
+    assert 0.6 * 0.04 <= size <= 1.2 * 0.04
+    assert 0.8 * 0.04 <= height <= 2.8 * 0.04
+    bound = 0.10 / 2 - size - 0.001
+    assert all(abs(dx) <= bound + 1e-12 and abs(dy) <= bound + 1e-12 for dx, dy in cfg.cell_offsets)
+    cfg.validate()
+
+
+def test_generalisation_scene_is_reproducible() -> None:
+    a = generalisation_config(np.random.default_rng(3))
+    b = generalisation_config(np.random.default_rng(3))
+    assert a == b

@@ -183,8 +183,8 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
     y_edge = float(corners[:, 1].max())
     world.add_camera(
         name="side",
-        pos=[cx + 0.05, y_edge + 0.55, z0 + 0.22],
-        xyaxes=[-1.0, 0.0, 0.0, 0.0, -0.3, 1.0],
+        pos=[cx + 0.02, y_edge + 0.5, z0 + 0.16],
+        xyaxes=[-1.0, 0.0, 0.0, 0.0, -0.2, 1.0],
     )
     world.add_camera(name="top", pos=[cx, 0.0, z0 + 1.3], xyaxes=[0.0, 1.0, 0.0, -1.0, 0.0, 0.0])
 
