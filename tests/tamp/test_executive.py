@@ -83,3 +83,60 @@ def test_a_corridor_that_misses_the_obstacle_is_caught_by_validation(policy: Any
     assert place["shapes_tried"][0]["status"] != "success"
     assert result.counters["shape_fallbacks"] >= 1
     assert world.observe().occupancy[(2, 0)] == "cube1"
+
+
+def test_a_cube_knocked_into_another_cell_makes_the_executive_replan(policy: Any) -> None:
+    # After the first place a bystander cube ends in another (empty) cell: the check sees a valid
+    # symbolic state that differs from the plan's and the executive re-plans from it.
+    import mujoco
+
+    from dmptamp.sim import World
+
+    task = Task(
+        3,
+        3,
+        start={"cube1": (0, 0), "cube2": (0, 2), "cube3": (2, 2)},
+        goal={"cube1": (1, 1), "cube3": (2, 0)},
+        name="knocked",
+    )
+    spec = TaskSpec(task, Variation(), (0, 0))
+
+    class KnockingWorld(World):
+        releases = 0
+
+        def release(self) -> Any:
+            out = super().release()
+            self.releases += 1
+            if self.releases == 1:
+                adr = self.model.jnt_qposadr[self.model.joint("cube2_free").id]
+                xy = self.cell_centre((1, 2))
+                self.data.qpos[adr : adr + 3] = [xy[0], xy[1], self.table_height + 0.02]
+                self.data.qpos[adr + 3 : adr + 7] = [1.0, 0.0, 0.0, 0.0]
+                self.data.qvel[:] = 0.0
+                mujoco.mj_forward(self.model, self.data)
+            return out
+
+    world = KnockingWorld(scene_config(spec))
+    result = DmpTampSolver(policy, config=FAST).solve(task, world, np.random.default_rng(0))
+    assert result.status is SolveStatus.SUCCESS, result.message
+    assert result.counters["replans"] == 1 and result.counters["planner_calls"] == 2
+    first = result.actions[0]
+    assert first["status"] == "failed" and not first["attempt_log"][0]["observed_matches_plan"]
+    occupancy = world.observe().occupancy
+    assert occupancy[(1, 1)] == "cube1" and occupancy[(2, 0)] == "cube3"
+    assert occupancy[(1, 2)] == "cube2"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("experiment", ["standard", "generalize"])
+def test_twenty_tasks_every_action_succeeds_at_the_first_attempt(
+    policy: Any, experiment: str
+) -> None:
+    solver = DmpTampSolver(policy, config=FAST)
+    result = run_specs(experiment, make_tasks(experiment, 20, seed=0), solver).to_dict()
+    s = result["summary"]
+    assert s["tasks_succeeded"] == 20, [t["message"] for t in result["tasks"] if t["message"]]
+    assert s["first_attempt_success"] == s["actions"]
+    if experiment == "standard":
+        assert s["distinct_place_obstacle_inputs"] == 5  # thesis: 5
+        assert 0.1 - 1e-9 <= s["rc_min"] and s["rc_max"] <= 0.31
