@@ -1,12 +1,15 @@
 """Scene configs: defaults of SPEC §2 and the errors for bad scenes."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dmptamp.errors import SceneError
-from dmptamp.sim import CubeSpec, SceneConfig, World
+from dmptamp.config import apply_overrides, load_toml
+from dmptamp.errors import ConfigError, RegistryError, SceneError
+from dmptamp.sim import CubeSpec, SceneConfig, SimSettings, World
 from dmptamp.sim.config import generalisation_config
 
 
@@ -76,3 +79,30 @@ def test_generalisation_scene_is_reproducible() -> None:
     a = generalisation_config(np.random.default_rng(3))
     b = generalisation_config(np.random.default_rng(3))
     assert a == b
+
+
+def test_scene_and_settings_load_from_toml(tmp_path: Path) -> None:
+    path = tmp_path / "scene.toml"
+    path.write_text(
+        "n_rows = 2\nn_cols = 2\n"
+        '[[cubes]]\nname = "a"\ncell = [0, 1]\nsize = 0.03\n'
+        '[[cubes]]\nname = "b"\ncell = [1, 0]\nyaw = 0.3\n',
+        encoding="utf-8",
+    )
+    cfg = load_toml(SceneConfig, path)
+    assert [c.name for c in cfg.cubes] == ["a", "b"]
+    assert cfg.cubes[0].cell == (0, 1) and cfg.cubes[1].yaw == pytest.approx(0.3)
+    assert cfg.cell_square_side == pytest.approx(0.05)
+    settings = apply_overrides(SimSettings(), ["grasp_mode=attach", "timestep=0.001"])
+    assert settings.grasp_mode == "attach" and settings.timestep == 0.001
+
+
+@pytest.mark.parametrize("override", ["timestep=0", "grasp_mode=glue", "sweep_margin=-1"])
+def test_bad_settings_are_rejected(override: str) -> None:
+    with pytest.raises(ConfigError):
+        apply_overrides(SimSettings(), [override])
+
+
+def test_unknown_ik_solver_lists_the_valid_ones() -> None:
+    with pytest.raises(RegistryError, match="analytic_ur5e, mink"):
+        World(settings=SimSettings(ik_solver="trac_ik"))

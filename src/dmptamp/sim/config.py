@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-from dmptamp.errors import SceneError
+from dmptamp.errors import ConfigError, SceneError
 
 Cell = tuple[int, int]
 
@@ -350,3 +350,33 @@ class SimSettings:
     slip_tolerance: float = 0.01
     tracking_tolerance: float = 0.02
     home_height: float = 0.15
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` for non-positive times, margins or tolerances."""
+        positive = (
+            "timestep",
+            "control_dt",
+            "cube_density",
+            "cube_friction",
+            "close_time",
+            "open_time",
+            "sweep_margin",
+            "max_ik_step",
+            "slip_tolerance",
+            "tracking_tolerance",
+            "home_height",
+        )
+        bad = [name for name in positive if not getattr(self, name) > 0]
+        if bad:
+            raise ConfigError(f"sim settings must be positive: {', '.join(bad)}")
+        if self.grasp_mode not in ("physical", "attach"):
+            raise ConfigError(f"grasp_mode {self.grasp_mode!r}: valid are 'physical', 'attach'")
+        if self.settle_time < 0:
+            raise ConfigError(f"settle_time must be >= 0, got {self.settle_time}")
+        if self.control_dt < self.timestep:
+            raise ConfigError(
+                f"control_dt ({self.control_dt}) must be at least the timestep ({self.timestep})"
+            )
