@@ -794,6 +794,13 @@ class World:
         for name in (held, pick_target):
             if name is not None and name not in self._cube_geom:
                 raise SimError(f"unknown cube {name!r}; cubes: {', '.join(self.cube_names)}")
+        lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
+        outside = ((qs < lo) | (qs > hi)).any(axis=1)
+        if outside.any():
+            i = int(np.argmax(outside))
+            return ValidationResult(
+                Status.INVALID_INPUT, i, None, f"waypoint {i} is outside the joint limits"
+            )
         held = self.held if held is None else held
         self._sync_checker()
         self._set_proxy(held)
