@@ -8,7 +8,9 @@ contact filters make every robot geom collide with the table and the cubes only,
 from __future__ import annotations
 
 import contextlib
+import copy
 import enum
+import functools
 import logging
 import math
 import time
@@ -241,6 +243,14 @@ IK_SOLVERS["analytic_ur5e"] = _analytic_ur5e
 IK_SOLVERS["mink"] = _mink
 
 
+@functools.lru_cache(maxsize=8)
+def _compiled(config: SceneConfig, settings: SimSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
+    """Physics and checker models of a scene, compiled once per process and config (compiling
+    the robot's meshes takes most of a second; copying a model takes about a millisecond)."""
+    model = S.build_spec(config, settings).compile()
+    return model, S.checker_model(model)
+
+
 class World:
     """A UR5e + 2F-85 in front of a grid of cubes, simulated with MuJoCo.
 
@@ -256,9 +266,10 @@ class World:
         self.config = config if config is not None else SceneConfig()
         self.settings = settings if settings is not None else SimSettings()
         self._ik_fn: IKSolverFn = IK_SOLVERS.lookup(self.settings.ik_solver)  # type: ignore[assignment]
-        spec = S.build_spec(self.config, self.settings)
-        self.model = spec.compile()
-        self._check_spec_model = S.checker_model(self.model)
+        model, checker = _compiled(self.config, self.settings)
+        # private copies: the world writes to its models (welds, the held-cube proxy)
+        self.model = copy.deepcopy(model)
+        self._check_spec_model = copy.deepcopy(checker)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
