@@ -33,15 +33,21 @@ def median_ms(fn: Callable[[], object], repeat: int) -> float:
 
 def main() -> None:
     t0 = time.perf_counter()
-    world = World(SceneConfig())
+    World(SceneConfig())
     build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    world = World(SceneConfig())
+    rebuild_s = time.perf_counter() - t0
     obs = world.observe()
     cube = obs.cubes["cube3"]
     pick_tips = arch_path(obs.tip, cube.pos, 0.07)
     pick = world.ik(pick_tips, cube.yaw)
     assert pick.status is Status.SUCCESS
 
-    print(f"world build (compile + checker + settle): {build_s * 1000:.0f} ms")
+    print(
+        f"world build: {build_s * 1000:.0f} ms first (compile), {rebuild_s * 1000:.0f} ms again "
+        "(cached models, copy + settle)"
+    )
     ik_ms = median_ms(lambda: world.ik(pick_tips, cube.yaw), 200)
     val_pick_ms = median_ms(lambda: world.validate(pick.qs, pick_target="cube3"), 200)
     n_pick = world.validate(pick.qs, pick_target="cube3").n_checked
