@@ -337,7 +337,7 @@ class SimSettings:
     """
 
     timestep: float = 0.002
-    control_dt: float = 0.01
+    control_dt: float = 0.004
     cube_density: float = 500.0
     cube_friction: float = 1.0
     close_time: float = 0.5
