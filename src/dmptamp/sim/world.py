@@ -269,11 +269,10 @@ class World:
         model, checker = _compiled(self.config, self.settings)
         # private copies: the world writes to its models (welds, the held-cube proxy)
         self.model = copy.deepcopy(model)
-        self._check_spec_model = copy.deepcopy(checker)
+        self._checker_source = copy.deepcopy(checker)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
-        self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in S.ARM_JOINTS])
         self._arm_act = np.array([m.actuator(a).id for a in S.ARM_ACTUATORS])
         self._grip_act = m.actuator(S.GRIPPER_ACTUATOR).id
         self._tcp = m.site(S.TCP_SITE).id
@@ -301,13 +300,6 @@ class World:
                 for g in range(m.ngeom)
             ]
         )
-        self._gripper_geom = np.array(
-            [
-                bool(self._robot_geom[g])
-                and m.body(int(geom_body[g])).name.startswith(S.GRIPPER_PREFIX)
-                for g in range(m.ngeom)
-            ]
-        )
         self._cube_of_geom = {g: n for n, g in self._cube_geom.items()}
         self._cube_index = np.full(m.ngeom, -1)
         for i, name in enumerate(self.cube_names):
@@ -322,6 +314,7 @@ class World:
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._mink: Any = None
         self._proxy_cube: str | None = None
+        self._pick_target: str | None = None  # during execute: contacts with it are expected
         self._lift_xy: np.ndarray | None = None
         self._active_robot = np.zeros(0, dtype=int)
         self._active_axial = np.zeros(0, dtype=bool)
@@ -350,7 +343,7 @@ class World:
         return T
 
     def _build_checker(self) -> None:
-        m = self._check_spec_model
+        m = self._checker_source
         if m.ngeom != self.model.ngeom:
             raise SimError("checker model differs from the physics model in its geoms")
         robot = self._robot_geom.copy()
@@ -948,8 +941,6 @@ class World:
             return r, int(other[i])
         first = int(g[i, 0] if cube[i, 0] == held else g[i, 1])
         return first, int(g[i, 1] if first == g[i, 0] else g[i, 0])
-
-    _pick_target: str | None = None
 
     def execute(
         self, qs: np.ndarray, duration: float = 2.0, *, pick_target: str | None = None
