@@ -369,23 +369,20 @@ class World:
         self._zone_half = self.cell_square_side / 2 + 0.005
 
     def _check_reachability(self) -> None:
+        """Every cell centre must be reachable top-down at three heights and three yaws, each
+        height-set on one IK branch (a grasp, a lift and an approach from above)."""
         bad: list[Cell] = []
         z0 = self.config.table_height
+        heights = (MIN_TIP_HEIGHT, 0.10, 0.25)
+        to_base = np.linalg.inv(self._base2world)
         for cell in self.config.cells:
             xy = self.config.cell_centre(cell)
-            tips = np.array(
-                [[xy[0], xy[1], z0 + h] for h in (MIN_TIP_HEIGHT, 0.10, 0.25)], dtype=float
-            )
-            ok = False
+            tips = np.array([[xy[0], xy[1], z0 + h] for h in heights])
+            reachable = True
             for yaw in (0.0, np.pi / 4, -np.pi / 4):
-                T06 = np.linalg.inv(self._base2world) @ self.flange_targets(tips, np.full(3, yaw))
-                _, okm = ur5e_ik_all(T06)
-                if okm.all(axis=0).any():
-                    ok = True
-                else:
-                    ok = False
-                    break
-            if not ok:
+                _, ok = ur5e_ik_all(to_base @ self.flange_targets(tips, np.full(3, yaw)))
+                reachable &= bool(ok.all(axis=0).any())
+            if not reachable:
                 bad.append(cell)
         if bad:
             raise SceneError(
