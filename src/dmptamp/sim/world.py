@@ -608,8 +608,9 @@ class World:
             m.geom_contype[self._proxy] = 0
             self._active_rbound = m.geom_rbound[self._active_robot].copy()
             return
-        rel = self._held_rel
-        if rel is None or held != self.held:
+        if held == self.held:
+            rel = self._current_rel(held)  # as it sits in the pads now
+        else:
             rel = np.eye(4)  # not in the gripper yet: assume it centred at the TCP, aligned
         spec = self._cube_specs[held]
         # the proxy lives in the gripper base body; its pose there = base2tcp @ cube2tcp
@@ -634,12 +635,6 @@ class World:
         T[:3, :3] = self.data.xmat[b].reshape(3, 3)
         T[:3, 3] = self.data.xpos[b]
         return np.linalg.inv(self._site_pose(self._tcp)) @ T
-
-    def _contact_pair(self, data: mujoco.MjData, i: int) -> tuple[int, int]:
-        g1, g2 = int(data.contact.geom1[i]), int(data.contact.geom2[i])
-        if self._check_env[g1] and not self._check_env[g2]:
-            g1, g2 = g2, g1
-        return g1, g2
 
     def _geom_label(self, g: int) -> str:
         if g == self._proxy:
