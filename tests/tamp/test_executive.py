@@ -132,11 +132,19 @@ def test_a_cube_knocked_into_another_cell_makes_the_executive_replan(policy: Any
 def test_twenty_tasks_every_action_succeeds_at_the_first_attempt(
     policy: Any, experiment: str
 ) -> None:
-    solver = DmpTampSolver(policy, config=FAST)
+    # default movement duration (2 s): at 1 s the palm brushes a just-released tall cube while
+    # lifting off, which execution reports as a collision (the retry then succeeds)
+    solver = DmpTampSolver(policy)
     result = run_specs(experiment, make_tasks(experiment, 20, seed=0), solver).to_dict()
     s = result["summary"]
     assert s["tasks_succeeded"] == 20, [t["message"] for t in result["tasks"] if t["message"]]
-    assert s["first_attempt_success"] == s["actions"]
+    retried = [
+        (t["name"], a["cube"], [m.get("message") for m in a["attempt_log"]], a["pick"]["message"])
+        for t in result["tasks"]
+        for a in t["actions"]
+        if not a["first_attempt_success"]
+    ]
+    assert s["first_attempt_success"] == s["actions"], retried
     if experiment == "standard":
         assert s["distinct_place_obstacle_inputs"] == 5  # thesis: 5
         assert 0.1 - 1e-9 <= s["rc_min"] and s["rc_max"] <= 0.31
