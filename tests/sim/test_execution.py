@@ -114,6 +114,7 @@ def test_mink_ik_reaches_the_same_tips() -> None:
 
 def test_render_and_record(world: World, tmp_path: Path) -> None:
     png = world.render(tmp_path / "frame.png", width=64, height=48)
+    world.close()  # renderers are made again on demand
     assert png.stat().st_size > 0
     with world.record(tmp_path / "clip.mp4", width=64, height=48, fps=10) as rec:
         world.grasp()

@@ -1138,6 +1138,12 @@ class World:
 
     # -- rendering ----------------------------------------------------------------------------
 
+    def close(self) -> None:
+        """Free the offscreen renderers (their GL contexts); the world stays usable."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+
     def _renderer(self, width: int, height: int) -> mujoco.Renderer:
         key = (width, height)
         if key not in self._renderers:
