@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dmptamp.sim import SceneConfig, Status, World
+from dmptamp.sim import CubeSpec, SceneConfig, Status, World
 from dmptamp.sim.config import generalisation_config
 from dmptamp.sim.motions import transfer
 
@@ -48,3 +48,18 @@ def test_eight_moves_in_a_row_keep_the_symbolic_state_exact() -> None:
         assert after.occupancy[empty] == cube and after.occupancy[cell] is None
         assert after.partial == ()
         assert sum(n is not None for n in after.occupancy.values()) == 8
+
+
+def test_a_yawed_cube_is_grasped_across_its_faces_and_placed_square() -> None:
+    base = SceneConfig()
+    cubes = tuple(
+        CubeSpec(c.name, c.cell, rgba=c.rgba, yaw=0.6 if c.name == "cube3" else 0.0)
+        for c in base.cubes
+    )
+    world = World(SceneConfig(cubes=cubes))
+    assert world.observe().cubes["cube3"].yaw == pytest.approx(0.6, abs=1e-3)
+    assert ("cube3", (0, 2)) in world.observe().partial  # rotated: not inside its square
+    assert transfer(world, "cube3", (2, 2)).status is Status.SUCCESS
+    after = world.observe()
+    assert after.occupancy[(2, 2)] == "cube3"
+    assert abs(after.cubes["cube3"].yaw) < 0.01

@@ -78,7 +78,10 @@ def transfer(
     # pick: from the current TCP down onto the cube's centre
     pick_h = max(MIN_RISE, z0 + tallest + clearance - max(obs.tip[2], pose.pos[2]))
     tips = arch_path(obs.tip, pose.pos, pick_h)
-    ik = world.ik(tips, pose.yaw)
+    # turn to the cube's faces on the way (a square's yaw is defined up to quarter turns)
+    yaw_now = world.tip_yaw()
+    yaw_cube = pose.yaw + round((yaw_now - pose.yaw) / (np.pi / 2)) * (np.pi / 2)
+    ik = world.ik(tips, np.linspace(yaw_now, yaw_cube, len(tips)))
     if ik.status is not Status.SUCCESS:
         return TransferResult(ik.status, "pick", ik.message)
     val = world.validate(ik.qs, pick_target=cube)
