@@ -27,6 +27,20 @@ def test_min_jerk_line_and_grasp_yaw() -> None:
         assert abs(k - round(k)) < 1e-9
 
 
+def test_fallback_shapes_start_with_the_request_and_only_get_safer(policy: Any) -> None:
+    solver = DmpTampSolver(policy)
+    lo, hi = policy.rc_range
+    for rc, rl in [(0.1, 0.3), (0.35, 1.0), (0.95, 0.5)]:
+        shapes = solver._candidates(rc, rl)
+        assert shapes[0][:2] == (rc, rl)
+        assert len({s[:2] for s in shapes}) == len(shapes)
+        for r_c, r_l, _clipped in shapes:
+            assert lo <= r_c <= hi and r_c >= min(rc, hi) - 1e-12
+            assert r_l >= rl - 1e-12 and r_l in policy.trained_rl
+        rcs = [s[0] for s in shapes]
+        assert rcs == sorted(rcs)
+
+
 def test_three_standard_tasks_succeed_at_the_first_attempt(policy: Any) -> None:
     solver = DmpTampSolver(policy, config=FAST)
     result = run_specs("standard", make_tasks("standard", 3, seed=0), solver).to_dict()
