@@ -80,8 +80,7 @@ def transfer(
     tips = arch_path(obs.tip, pose.pos, pick_h)
     # turn to the cube's faces on the way (a square's yaw is defined up to quarter turns)
     yaw_now = world.tip_yaw()
-    yaw_cube = pose.yaw + round((yaw_now - pose.yaw) / (np.pi / 2)) * (np.pi / 2)
-    ik = world.ik(tips, np.linspace(yaw_now, yaw_cube, len(tips)))
+    ik = world.ik(tips, np.linspace(yaw_now, world.grasp_yaw(pose.yaw, yaw_now), len(tips)))
     if ik.status is not Status.SUCCESS:
         return TransferResult(ik.status, "pick", ik.message)
     val = world.validate(ik.qs, pick_target=cube)

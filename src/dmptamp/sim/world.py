@@ -474,6 +474,14 @@ class World:
             return None
         return np.array(self.data.xpos[self._cube_body[self.held]]) - self.tip_position()
 
+    def grasp_yaw(self, cube_yaw: float, current: float | None = None) -> float:
+        """The gripper yaw that grasps a cube of yaw ``cube_yaw`` across its faces with the least
+        turn from ``current`` (default: the gripper's yaw now) [rad]: a square's yaw is defined
+        up to quarter turns."""
+        now = self.tip_yaw() if current is None else float(current)
+        quarter = np.pi / 2
+        return float(cube_yaw + round((now - cube_yaw) / quarter) * quarter)
+
     def tip_yaw(self) -> float:
         """Current yaw of the gripper's closing axis from world Y about world Z [rad]."""
         x = self.data.site_xmat[self._flange].reshape(3, 3)[:, 0]  # the closing axis
