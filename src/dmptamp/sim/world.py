@@ -328,6 +328,7 @@ class World:
         self._base2world[:3, 3] = [0.0, 0.0, self.config.table_height]
         self._flange2tcp = np.linalg.inv(self._site_pose(self._flange)) @ self._site_pose(self._tcp)
 
+        self._cell_centres = np.array([self.config.cell_centre(c) for c in self.config.cells])
         self._build_checker()
         self._check_reachability()
         self.home_q = self._solve_home()
@@ -534,16 +535,22 @@ class World:
         occupancy: dict[Cell, str | None] = {c: None for c in self.config.cells}
         partial: list[tuple[str, Cell]] = []
         half = self.cell_square_side / 2
+        centres = self._cell_centres  # (m, 2)
         for name, pose in cubes.items():
             if name == self.held:
                 continue
             if pose.pos[2] - pose.height / 2 > self.table_height + 0.005:
                 continue  # lifted or lying on another cube: on no cell
-            for cell in self.config.cells:
-                inside = (np.abs(pose.corners - self.cell_centre(cell)) <= half).all(axis=1)
-                if inside.all():
+            off = np.abs(pose.corners[None, :, :] - centres[:, None, :])  # (m, 4, 2)
+            inside = (off <= half).all(axis=(1, 2))
+            # squares whose axis-aligned box the footprint's box touches: candidates for overlap
+            lo, hi = pose.corners.min(axis=0), pose.corners.max(axis=0)
+            near = ((lo < centres + half) & (hi > centres - half)).all(axis=1)
+            for i in np.flatnonzero(inside | near):
+                cell = self.config.cells[i]
+                if inside[i]:
                     occupancy[cell] = name
-                elif self._overlaps_square(pose.corners, self.cell_centre(cell), half):
+                elif self._overlaps_square(pose.corners, centres[i], half):
                     partial.append((name, cell))
         return Observation(
             cubes=cubes,
