@@ -87,6 +87,9 @@ def main() -> None:
     )
     per_movement = (ik_ms + ik_place_ms) / 2 + (val_pick_ms + val_place_ms) / 2
     print(f"16 movements, IK + validation: {16 * per_movement:.1f} ms   [online budget 50 ms]")
+    observe_ms = median_ms(world.observe, 200)
+    valid_us = 1000 * median_ms(lambda: world.is_valid(place.qs[100]), 500)
+    print(f"observe (poses + symbolic state): {observe_ms:.2f} ms; is_valid: {valid_us:.0f} us")
 
     # mink (differential IK) on the same pick path, for the choice of the default solver
     mink_world = World(SceneConfig(), SimSettings(ik_solver="mink"))
