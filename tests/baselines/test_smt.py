@@ -118,6 +118,11 @@ def test_cut_outside_scope_and_unknown_action_raise() -> None:
 
 
 def test_seeded_runs_are_reproducible() -> None:
-    task = _random_task(np.random.default_rng(4), 3, 3, 8)
-    plans = [SmtTaskPlanner(task, seed=7, max_horizon=6).next_plan().actions for _ in range(2)]
-    assert plans[0] == plans[1]
+    task = _random_task(np.random.default_rng(4), 2, 3, 5)
+    plans = [SmtTaskPlanner(task, seed=7).next_plan().actions for _ in range(2)]
+    assert plans[0] and plans[0] == plans[1]
+
+
+def test_single_cell_world_has_no_actions() -> None:
+    task = Task(1, 1, {"a": (0, 0)}, {"a": (0, 0)})
+    assert SmtTaskPlanner(task).next_plan().actions == ()

@@ -102,7 +102,9 @@ class SmtTaskPlanner:
         )
         self.invariants = invariants
         self.max_horizon = len(cells) + len(cubes) if max_horizon is None else max_horizon
-        self._solver = z3.Solver()
+        # a context of its own: the same task and seed give the same plans within one process too
+        self._ctx = z3.Context()
+        self._solver = z3.Solver(ctx=self._ctx)
         self._solver.set("random_seed", int(seed))
         self._fluents: list[dict[tuple[Cell, str], z3.BoolRef]] = []
         self._actions: list[list[z3.BoolRef]] = []
@@ -125,26 +127,33 @@ class SmtTaskPlanner:
     def _add_step(self) -> None:
         t = len(self._fluents)
         self._fluents.append(
-            {(c, x): z3.Bool(f"on_{c[0]}_{c[1]}_{x}_{t}") for c in self.cells for x in self.things}
+            {
+                (c, x): z3.Bool(f"on_{c[0]}_{c[1]}_{x}_{t}", self._ctx)
+                for c in self.cells
+                for x in self.things
+            }
         )
+
+    def _or(self, lits: list[z3.BoolRef]) -> z3.BoolRef:
+        return z3.Or(lits) if lits else z3.BoolVal(False, self._ctx)
 
     def _goal(self, t: int) -> z3.BoolRef:
         on = self._fluents[t]
         lits = [on[(cell, cube)] for cube, cell in self.task.goal.items()]
         lits += [on[(cell, AIR)] for cell in self.task.empty_goal_cells]
-        return z3.And(lits) if lits else z3.BoolVal(True)
+        return z3.And(lits) if lits else z3.BoolVal(True, self._ctx)
 
     def _transition(self, t: int) -> list[z3.BoolRef]:
         """Constraints linking step ``t`` to ``t + 1`` (the actions of step ``t`` are created)."""
         self._add_step()
         now, nxt = self._fluents[t], self._fluents[t + 1]
-        acts = [z3.Bool(f"pp_{i}_{t}") for i in range(len(self.ground))]
+        acts = [z3.Bool(f"pp_{i}_{t}", self._ctx) for i in range(len(self.ground))]
         self._actions.append(acts)
         goal_t = self._goal(t)
-        out: list[z3.BoolRef] = [
-            z3.AtMost(*acts, 1),
-            z3.Implies(goal_t, z3.Not(z3.Or(acts))),  # early termination
-            z3.Implies(z3.Not(goal_t), z3.Or(acts)),
+        out: list[z3.BoolRef] = [z3.AtMost(*acts, 1)] if acts else []
+        out += [
+            z3.Implies(goal_t, z3.Not(self._or(acts))),  # early termination
+            z3.Implies(z3.Not(goal_t), self._or(acts)),
         ]
         adders: dict[tuple[Cell, str], list[z3.BoolRef]] = {k: [] for k in now}
         deleters: dict[tuple[Cell, str], list[z3.BoolRef]] = {k: [] for k in now}
@@ -158,8 +167,8 @@ class SmtTaskPlanner:
             deleters[(g, AIR)].append(var)
             deleters[(f, x)].append(var)
         for key, var in now.items():  # explanatory frame axioms
-            out.append(z3.Implies(z3.And(z3.Not(var), nxt[key]), z3.Or(adders[key])))
-            out.append(z3.Implies(z3.And(var, z3.Not(nxt[key])), z3.Or(deleters[key])))
+            out.append(z3.Implies(z3.And(z3.Not(var), nxt[key]), self._or(adders[key])))
+            out.append(z3.Implies(z3.And(var, z3.Not(nxt[key])), self._or(deleters[key])))
         if self.invariants:
             for cell in self.cells:  # one thing per cell
                 out.append(z3.PbEq([(nxt[(cell, x)], 1) for x in self.things], 1))
