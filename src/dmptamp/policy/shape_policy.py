@@ -9,6 +9,7 @@ and r_c range, the NPZ's SHA-256). :meth:`ShapePolicy.load` rejects any defect w
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,15 @@ from dmptamp.dmp import (
     roto_dilatation,
 )
 from dmptamp.errors import ArtifactError, DmpTampError, InputError, PolicyError
-from dmptamp.io import atomic_write_bytes, npz_bytes, read_json, read_npz, sha256_bytes, write_json
+from dmptamp.io import (
+    atomic_write_bytes,
+    npz_bytes,
+    read_json,
+    read_npz,
+    sha256_bytes,
+    to_json,
+    write_json,
+)
 from dmptamp.policy.network import NetworkWeights
 from dmptamp.shapes.geometry import checkpoint_boundaries, checkpoint_fractions
 
@@ -41,6 +50,15 @@ _NET_KEYS = ("w1", "b1", "w2", "b2", "x_min", "x_max", "y_min", "y_max")
 
 class PolicyInputError(PolicyError, InputError):
     """An invalid request to the policy (r_c out of range, untrained r_L, start == goal)."""
+
+
+_META_CHECKSUM = "metadata_sha256"
+
+
+def _metadata_sha256(meta: dict[str, Any]) -> str:
+    """SHA-256 of the canonical JSON of ``meta`` without its own checksum entry."""
+    body = {k: v for k, v in meta.items() if k != _META_CHECKSUM}
+    return sha256_bytes(json.dumps(body, sort_keys=True, separators=(",", ":")).encode())
 
 
 class ShapePolicy:
@@ -259,6 +277,8 @@ class ShapePolicy:
             "npz_sha256": sha256_bytes(data),
             "metadata": self.metadata,
         }
+        meta = json.loads(to_json(meta))  # plain JSON values, exactly as they will be read back
+        meta[_META_CHECKSUM] = _metadata_sha256(meta)
         write_json(directory / POLICY_JSON, meta)
 
     @classmethod
@@ -330,4 +350,8 @@ class ShapePolicy:
         for name, arr in arrays.items():
             if not np.isfinite(arr).all():
                 raise ArtifactError(f"{npz_path}: array {name} holds non-finite values")
+        # Last, so that the checks above can name a specific defect: any other edit of the
+        # metadata (e.g. a changed r_c range) is caught here.
+        if meta.get(_META_CHECKSUM) != _metadata_sha256(meta):
+            raise ArtifactError(f"{where}: metadata checksum does not match (edited or corrupted?)")
         return policy
