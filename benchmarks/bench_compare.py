@@ -4,7 +4,7 @@ Runs the quick comparison (plan lengths 3, 5, 8; one seed each; the same scenes,
 machine for both systems) and prints per system and plan length the online total and its parts,
 the baseline's SMT checks and motion queries, where the baseline's time goes, and the speed-up
 ratios. Target (issue 5): dmptamp's total >= 100x below the baseline's at plan length 8, the ratio
-growing with plan length. Then the SMT task layer alone for plan lengths 3..9 (no simulator).
+growing with plan length. Then the SMT task layer alone for plan lengths 3..8 (no simulator).
 
 Usage: ``.venv/bin/python benchmarks/bench_compare.py [--lengths 3,5,8] [--seeds 1]``
 """
@@ -45,7 +45,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lengths", default="3,5,8")
     parser.add_argument("--seeds", type=int, default=1)
-    parser.add_argument("--smt-lengths", default="3-9")
+    parser.add_argument("--smt-lengths", default="3-8")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     t0 = time.perf_counter()
@@ -86,7 +86,7 @@ def main() -> None:
         )
     print(f"\ncold start (first solve, s): {result['cold_start']}")
     print(f"dmptamp offline training: {result['training']}")
-    smt_alone(parse_plan_lengths(args.smt_lengths), 3)
+    smt_alone(parse_plan_lengths(args.smt_lengths), 2)
 
 
 if __name__ == "__main__":

@@ -92,3 +92,13 @@ def test_failure_after_execution_restores_the_cached_prefix() -> None:
     assert c["smt_cuts"] == 1 and c["failed_actions"] == 1 and c["candidate_plans"] >= 2
     seen = {name: cell for cell, name in world.observe().occupancy.items() if name is not None}
     assert seen == dict(task.goal)  # the undone second action did not leave its cube behind
+
+
+def test_registry_builds_by_name_and_lists_names_on_error() -> None:
+    from dmptamp.baselines import make_baseline
+    from dmptamp.errors import RegistryError
+
+    solver = make_baseline("idtmp", config=IdtmpConfig(time_limit_s=5.0))
+    assert isinstance(solver, IdtmpSolver) and solver.name == "idtmp"
+    with pytest.raises(RegistryError, match="idtmp"):
+        make_baseline("tmkit")
