@@ -106,10 +106,11 @@ class IdtmpSolver:
         q_seed: np.ndarray,
         rng: np.random.Generator,
         clock: _Clock,
+        restarts: int | None = None,
     ) -> np.ndarray | None:
         """IK of a tip path with seeded restarts; joint path (n, 6) or None."""
         limits = np.asarray(world.joint_limits, float)
-        for i in range(self.config.ik_restarts):
+        for i in range(self.config.ik_restarts if restarts is None else restarts):
             seed = q_seed if i == 0 else rng.uniform(limits[:, 0], limits[:, 1])
             clock.counters["ik_calls"] += 1
             result = world.ik(tips, np.full(len(tips), yaw), q_start=seed)
@@ -148,7 +149,8 @@ class IdtmpSolver:
             q_from = q_now
             lift_top = np.array([tip[0], tip[1], max(tip[2], goal_tip[2] + cfg.approach_height)])
             if lift_top[2] - tip[2] > 1e-4:
-                lift = self._ik(world, self._vertical(tip, lift_top), yaw_now, q_now, rng, clock)
+                # no restarts: the lift must start at the current joints
+                lift = self._ik(world, self._vertical(tip, lift_top), yaw_now, q_now, rng, clock, 1)
                 if lift is None:
                     return None, "ik_failed: lift"
                 parts.append(lift)
