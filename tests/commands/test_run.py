@@ -113,3 +113,19 @@ def test_bad_input_exits_with_code_2(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "--tasks" in capsys.readouterr().err
     assert main(["run", "--task", str(tmp_path / "missing.toml"), "--out", str(tmp_path)]) == 2
     assert main(["run", "--policy", str(tmp_path / "nope"), "--out", str(tmp_path)]) == 2
+
+
+def test_unsolvable_task_file_exits_1_and_says_so(
+    policy_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    task_file = tmp_path / "full.toml"
+    cells = [(r, c) for r in range(2) for c in range(2)]
+    start = "\n".join(f'"{r},{c}" = "cube{i + 1}"' for i, (r, c) in enumerate(cells))
+    goal = '"0,0" = "cube2"\n"0,1" = "cube1"\n"1,0" = "cube3"\n"1,1" = "cube4"'
+    task_file.write_text(f"[grid]\nrows = 2\ncols = 2\n\n[start]\n{start}\n\n[goal]\n{goal}\n")
+    out = tmp_path / "full"
+    args = ["run", "--task", str(task_file), "--policy", str(policy_dir), "--out", str(out)]
+    assert main([*args, "--no-progress"]) == 1
+    assert "no_plan" in capsys.readouterr().err
+    results = json.loads((out / "results.json").read_text())
+    assert results["tasks"][0]["status"] == "no_plan" and results["summary"]["actions"] == 0

@@ -1,7 +1,9 @@
 """``dmptamp run``: SPEC §9's standard or generalisation experiment (or one task file) in MuJoCo.
 
 Writes ``DIR/results.json`` (summary + per-task, per-action records) and ``DIR/report.html`` with
-its figures (and with ``--video`` an MP4 of the first task) atomically into ``--out``.
+its figures (and with ``--video`` an MP4 of the first task) atomically into ``--out``. Exit code 0
+when every task reached its goal, 1 when one did not (no plan, or an action failed within its
+retries; the results are written either way), 2 on bad input.
 """
 
 from __future__ import annotations
@@ -140,4 +142,7 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"results: {out / 'results.json'}")
     print(f"report:  {out / 'report.html'}")
-    return 0
+    failed = [t for t in results["tasks"] if t["status"] != "success"]
+    for t in failed:
+        print(f"{t['name']}: {t['status']}: {t['message']}", file=sys.stderr)
+    return 1 if failed else 0

@@ -78,7 +78,10 @@ def plot_inputs(results: Mapping[str, Any], path: str | Path, *, rc_decimals: in
     name = results.get("experiment", "")
     n_distinct = len({(rc, rl) for _, rc, rl in counts})
     ax.set_title(f"{name}: policy inputs, {n_distinct} distinct (count beside each point)")
-    ax.legend(loc="lower right", fontsize=8)
+    if counts:
+        ax.legend(loc="lower right", fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no movements", transform=ax.transAxes, ha="center")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)
