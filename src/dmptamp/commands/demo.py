@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from dmptamp.errors import InputError
+from dmptamp.errors import DmpTampError, InputError
 
 log = logging.getLogger(__name__)
 
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     """Train (if needed), run both experiments and write ``report.html``."""
     from dmptamp.bench.experiments import make_tasks, run_specs
     from dmptamp.commands.run import load_policy, progress_bar
-    from dmptamp.config import load_config
+    from dmptamp.config import load_config, to_dict
     from dmptamp.io import atomic_directory, write_json
     from dmptamp.report.html import write_report
     from dmptamp.tamp import DmpTampSolver
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
                     seed=args.seed,
                     video_path=video,
                     progress=advance,
-                    settings={"n_tasks": args.tasks},
+                    settings={"n_tasks": args.tasks, "config": to_dict(config)},
                 )
             finally:
                 bar.close()
@@ -104,7 +104,12 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
         if not args.no_compare:
-            fragment, note = _comparison(staging, args.seed, policy)
+            try:
+                fragment, note = _comparison(staging, args.seed, policy)
+            except DmpTampError as exc:
+                # the experiments stand on their own: report the comparison's failure in the page
+                log.warning("IDTMP comparison failed: %s", exc)
+                fragment, note = None, f"IDTMP comparison failed: {exc}"
             notes.append(note)
             if fragment:
                 extra.append(fragment)

@@ -94,6 +94,7 @@ def progress_bar(total: int, label: str, enabled: bool = True) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run the experiment and write results.json and report.html."""
     from dmptamp.bench.experiments import make_tasks, run_specs, task_file_spec
+    from dmptamp.config import to_dict
     from dmptamp.io import atomic_directory, write_json
     from dmptamp.report.html import write_report
     from dmptamp.tamp import DmpTampSolver
@@ -121,7 +122,12 @@ def run(args: argparse.Namespace) -> int:
                 seed=args.seed,
                 video_path=video,
                 progress=advance,
-                settings={"n_tasks": len(specs), "mode": args.mode, "policy": str(args.policy)},
+                settings={
+                    "n_tasks": len(specs),
+                    "mode": args.mode,
+                    "policy": str(args.policy) if args.policy else "default",
+                    "config": to_dict(config),
+                },
             )
         finally:
             bar.close()
