@@ -273,14 +273,20 @@ class DmpTampSolver:
         place_cell: Cell | None,
         released: tuple[str, np.ndarray] | None,
     ) -> Any:
-        """``world.validate``, split where the tip leaves the zone of a just-released cube."""
-        k = 0
-        if released is not None:
-            dist = np.hypot(*(ys[:, :2] - released[1]).T)
-            outside = np.flatnonzero(dist >= RELEASE_ZONE)
-            k = int(outside[0]) if len(outside) else len(ys) - 1
-        if released is None or k == 0:
-            return world.validate(qs, held=held, pick_target=pick_target, place_cell=place_cell)
+        """``world.validate``; split where the tip leaves the zone of a just-released cube.
+
+        The whole trajectory is checked first (the common case costs one call); only when it
+        collides with the released cube while the tip is still in that cube's zone is it checked
+        again in two pieces, the first allowing contacts with the released cube.
+        """
+        whole = world.validate(qs, held=held, pick_target=pick_target, place_cell=place_cell)
+        if released is None or whole.status.value != "collision" or not whole.bodies:
+            return whole
+        dist = np.hypot(*(ys[:, :2] - released[1]).T)
+        outside = np.flatnonzero(dist >= RELEASE_ZONE)
+        k = int(outside[0]) if len(outside) else len(ys) - 1
+        if released[0] not in whole.bodies or whole.i_step is None or whole.i_step > k or k == 0:
+            return whole
         first = world.validate(qs[: k + 1], held=held, pick_target=released[0])
         if first.status.value != "success" or k == len(qs) - 1:
             return first
