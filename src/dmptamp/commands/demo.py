@@ -54,7 +54,7 @@ def _comparison(staging: Path, seed: int, policy: Any) -> tuple[str | None, str]
 def run(args: argparse.Namespace) -> int:
     """Train (if needed), run both experiments and write ``report.html``."""
     from dmptamp.bench.experiments import make_tasks, run_specs
-    from dmptamp.commands.run import load_policy, progress_bar
+    from dmptamp.commands.run import load_policy, progress_bar, training_note
     from dmptamp.config import load_config, to_dict
     from dmptamp.io import atomic_directory, write_json
     from dmptamp.report.html import write_report
@@ -76,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
     solver = DmpTampSolver(policy, config=config)
     results_list: list[dict[str, Any]] = []
     notes = [f"policy ready in {t_policy:.1f} s (load or train)"]
+    note = training_note(args.policy)
+    if note:
+        notes.append(note)
     extra: list[str] = []
     with atomic_directory(args.out) as staging:
         for i, experiment in enumerate(("standard", "generalize")):

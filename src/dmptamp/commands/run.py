@@ -9,6 +9,7 @@ retries; the results are written either way), 2 on bad input.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -63,6 +64,24 @@ def load_policy(path: Path | None) -> Any:
     if path is None:
         return default_policy()
     return ShapePolicy.load(path)
+
+
+def training_note(path: Path | None) -> str | None:
+    """One line on the policy's offline training time (its ``train.json``), beside the thesis's."""
+    from dmptamp.policy.default import cache_dir
+
+    train = (path if path is not None else cache_dir()) / "train.json"
+    try:
+        seconds = json.loads(train.read_text(encoding="utf-8"))["seconds"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    parts = ", ".join(
+        f"{k} {float(seconds[k]):.2f} s" for k in ("demonstration", "pi2", "policy") if k in seconds
+    )
+    return (
+        f"offline training of the policy: {float(seconds['total']):.1f} s ({parts}); "
+        "thesis Table 3.3: 520 s (demonstration 0.02 s, PI² 241 s, network 279 s)"
+    )
 
 
 def tamp_config(args: argparse.Namespace) -> Any:
@@ -133,11 +152,13 @@ def run(args: argparse.Namespace) -> int:
             bar.close()
         results = result.to_dict()
         write_json(staging / "results.json", results)
+        note = training_note(args.policy)
         write_report(
             staging,
             [results],
             title=f"dmptamp run: {experiment}",
             video="video.mp4" if video is not None and video.exists() else None,
+            notes=[note] if note else [],
         )
     s = results["summary"]
     print(
