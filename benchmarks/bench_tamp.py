@@ -77,7 +77,7 @@ def main() -> None:
     print(f"policy ready in {time.perf_counter() - t0:.1f} s")
     solver = DmpTampSolver(policy, config=TampConfig(executive=ExecutiveConfig(move_duration=1.0)))
 
-    n_std = 3 if args.quick else 6
+    n_std = 3 if args.quick else 8
     print(f"\n== 1. standard experiment, {n_std} tasks (seed 0)")
     res = run_specs("standard", make_tasks("standard", n_std, 0), solver).to_dict()
     s = res["summary"]
@@ -97,6 +97,23 @@ def main() -> None:
             " (target <= 50 ms)"
         )
     print(f"  first attempt: {s['first_attempt_success']}/{s['actions']} actions")
+
+    n_eight = 3 if args.quick else 5
+    print(f"\n== 1b. {n_eight} tasks whose optimal plan has 8 moves (3 x 3, 8 cubes): the targets")
+    specs = []
+    for k in range(n_eight):
+        rng = np.random.default_rng([3, k])
+        task = task_with_plan_length(rng, 8, name=f"eight{k}")
+        specs.append((TaskSpec(task, Variation(), (3, k)), rng))
+    eight = run_specs("eight", specs, solver).to_dict()
+    e = eight["summary"]
+    print(
+        f"  plan lengths {e['plan_lengths']}; online compute per task median "
+        f"{ms(e['online_compute_s']['median'])} (target <= 50 ms), max "
+        f"{ms(e['online_compute_s']['max'])}; task planning (whole call) median "
+        f"{ms(e['task_planning_s']['median'])} (target <= 50 ms); first attempt "
+        f"{e['first_attempt_success']}/{e['actions']}"
+    )
 
     print("\n== 2. growth with plan length (3 x 3, 8 cubes)")
     print("  length  planning   search     online/task  online/action  status")
