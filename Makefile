@@ -3,9 +3,9 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-LINTED := $(wildcard src tests benchmarks examples)
+LINTED := $(wildcard src tests benchmarks examples scripts)
 
-.PHONY: demo test test-slow lint bench clean
+.PHONY: demo test test-slow lint bench figures clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ test-slow: $(STAMP)
 ## make bench: every benchmark under benchmarks/, printing figures and ratios
 bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do echo "== $$f"; MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) $$f || exit 1; done
+
+## make figures: rewrite the README's figures block from the files the last `make demo` wrote
+figures: $(STAMP)
+	$(PY) scripts/readme_figures.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,171 @@
+"""Rewrite the figures block of README.md from the files ``make demo`` wrote.
+
+Usage: ``python scripts/readme_figures.py [--demo out/demo] [--train DIR] [--check]``.
+Reads ``results_standard.json``, ``results_generalize.json`` and ``compare.json`` of the demo and
+``train.json`` of the policy it used (default: the cached default policy), and replaces the text
+between ``<!-- figures:begin -->`` and ``<!-- figures:end -->`` in README.md. No number in that
+block is typed by hand.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+from dmptamp.io import atomic_write_text, read_json
+from dmptamp.policy.default import cache_dir
+
+BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
+THESIS = {  # SPEC §9 (T): the thesis's own results
+    "actions": "159",
+    "first": "159/159",
+    "obstacle_free": {"standard": "69 / 90", "generalize": "62 / 97"},
+    "distinct": {"standard": "25 (5)", "generalize": "76 (48)"},
+    "rc": {"standard": "0.1 – 0.3", "generalize": "max ≈ 0.68"},
+}
+
+
+def _ms(stat: dict[str, float]) -> str:
+    return f"{1000 * stat['median']:.1f} ms (max {1000 * stat['max']:.1f})"
+
+
+def experiments_table(demo: Path) -> list[str]:
+    rows = [
+        "| | standard | thesis | generalize | thesis |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    s = {e: read_json(demo / f"results_{e}.json")["summary"] for e in ("standard", "generalize")}
+
+    def row(label: str, value: Any, thesis: Any) -> str:
+        t = thesis if isinstance(thesis, dict) else {"standard": thesis, "generalize": thesis}
+        return (
+            f"| {label} | {value(s['standard'])} | {t['standard']} | "
+            f"{value(s['generalize'])} | {t['generalize']} |"
+        )
+
+    rows += [
+        row("tasks reaching the goal", lambda x: f"{x['tasks_succeeded']}/{x['tasks']}", "20/20"),
+        row("actions", lambda x: x["actions"], THESIS["actions"]),
+        row(
+            "actions successful at the first attempt",
+            lambda x: f"{x['first_attempt_success']}/{x['actions']}",
+            THESIS["first"],
+        ),
+        row(
+            "places over obstacles / free",
+            lambda x: f"{x['place_obstacle']} / {x['place_free']}",
+            THESIS["obstacle_free"],
+        ),
+        row(
+            "distinct (r_c, r_L) inputs (place over obstacles)",
+            lambda x: f"{x['distinct_inputs']} ({x['distinct_place_obstacle_inputs']})",
+            THESIS["distinct"],
+        ),
+        row("r_c range", lambda x: f"{x['rc_min']:.2f} – {x['rc_max']:.2f}", THESIS["rc"]),
+        row("online compute per task, median", lambda x: _ms(x["online_compute_s"]), "–"),
+        row(
+            "online compute per action, median",
+            lambda x: _ms(x["online_compute_per_action_s"]),
+            "–",
+        ),
+        row("task planning per task (whole call)", lambda x: _ms(x["task_planning_s"]), "–"),
+        row("task planning, search alone", lambda x: _ms(x["search_s"]), "2–8 ms"),
+    ]
+    return rows
+
+
+def training_table(train: dict[str, Any]) -> list[str]:
+    sec = train["seconds"]
+    q, qn = train["quality"], train["quality_network_only"]
+    return [
+        "| stage | dmptamp | thesis (Table 3.3) |",
+        "| --- | --- | --- |",
+        f"| demonstration | {sec['demonstration']:.4f} s | 0.02 s |",
+        f"| PI², ten shapes | {sec['pi2']:.2f} s | 241 s |",
+        f"| network | {sec['policy']:.2f} s | 279 s |",
+        f"| total (in process) | {sec['total']:.2f} s | 520 s |",
+        "",
+        f"PI² updates per run (r_L = 0.1 … 1.0): {train['updates_per_run']} "
+        f"(thesis: {train['thesis_updates_per_run']}); {train['n_training_samples']} training "
+        "samples.",
+        f"Quality bar (held-out pairs, |Δr_c| ≤ {q['rc_tolerance']}, d_g < "
+        f"{100 * q['goal_tolerance']:.1f} %): policy max |Δr_c| = {q['max_rc_error']:.1e}, "
+        f"max d_g = {100 * q['max_goal_error']:.1e} % ({'passed' if q['passed'] else 'FAILED'}); "
+        f"the bare network alone: max |Δr_c| = {qn['max_rc_error']:.3f}, max d_g = "
+        f"{100 * qn['max_goal_error']:.2f} % ({'passed' if qn['passed'] else 'not passed'}).",
+    ]
+
+
+def comparison_table(compare: dict[str, Any]) -> list[str]:
+    by = {(r["system"], r["plan_length"]): r for r in compare["rows"]}
+    lengths = sorted({r["plan_length"] for r in compare["rows"]})
+    systems = sorted({r["system"] for r in compare["rows"]}, key=lambda s: (s == "idtmp", s))
+    head = " | ".join(f"{s} [s]" for s in systems)
+    rows = [f"| plan length | {head} | idtmp / dmptamp |", "|" + " --- |" * (len(systems) + 2)]
+    for n in lengths:
+        cells = []
+        for s in systems:
+            r = by.get((s, n))
+            cells.append(
+                "–"
+                if r is None
+                else f"{r['total_s']['median']:.3f} ({100 * r['success_rate']:.0f} % ok)"
+            )
+        base, own = by.get(("idtmp", n)), by.get(("dmptamp", n))
+        ratio = (
+            f"{base['total_s']['median'] / own['total_s']['median']:.0f}×"
+            if base and own and own["total_s"]["median"] > 0
+            else "–"
+        )
+        rows.append(f"| {n} | {' | '.join(cells)} | {ratio} |")
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--demo", type=Path, default=Path("out/demo"))
+    parser.add_argument("--train", type=Path, default=None, help="policy dir with train.json")
+    parser.add_argument("--readme", type=Path, default=Path("README.md"))
+    args = parser.parse_args(argv)
+    train = read_json((args.train or cache_dir()) / "train.json")
+    block = [
+        BEGIN,
+        f"Produced by `make demo` then `make figures` ({platform.machine()}, "
+        f"{len(__import__('os').sched_getaffinity(0))} cores, Python {platform.python_version()}); "
+        "one run, seed 0, timings are wall-clock medians on a shared machine.",
+        "",
+        "**Offline training** (`dmptamp train`, defaults):",
+        "",
+        *training_table(train),
+        "",
+        "**The experiments** (`dmptamp demo`: 20 tasks each, the same policy):",
+        "",
+        *experiments_table(args.demo),
+        "",
+    ]
+    compare_path = args.demo / "compare.json"
+    if compare_path.exists():
+        block += [
+            "**Against the IDTMP-style baseline** (`dmptamp compare --quick`, inside the demo: "
+            "online compute per task, same scenes, robot, checker and machine, one run):",
+            "",
+            *comparison_table(read_json(compare_path)),
+            "",
+        ]
+    block.append(END)
+    text = args.readme.read_text(encoding="utf-8")
+    if BEGIN not in text or END not in text:
+        print(f"{args.readme}: no {BEGIN} ... {END} block", file=sys.stderr)
+        return 2
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    atomic_write_text(args.readme, head + "\n".join(block) + tail)
+    print(f"updated the figures block of {args.readme}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
