@@ -1,13 +1,12 @@
 """``dmptamp demo``: train if needed, run both experiments, write one report into ``out/demo/``.
 
 The report holds the standard and the generalisation experiment beside the thesis's numbers, the
-video of one task and, when the IDTMP-style baseline is installed, its quick comparison section.
+video of one task and the quick comparison with the IDTMP-style baseline.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import logging
 import sys
 import time
@@ -33,12 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _comparison(staging: Path, seed: int, policy: Any) -> tuple[str | None, str]:
-    """Run the baseline comparison (quick) if its modules exist; (html fragment, note)."""
-    if importlib.util.find_spec("dmptamp.bench.compare") is None or (
-        importlib.util.find_spec("dmptamp.report.compare") is None
-    ):
-        return None, "IDTMP comparison: not available in this build"
+def _comparison(staging: Path, seed: int, policy: Any) -> tuple[str, str]:
+    """Run the quick baseline comparison into ``staging``; (html fragment, note)."""
     from dmptamp.bench.compare import run_comparison
     from dmptamp.io import write_json
     from dmptamp.report.compare import comparison_html, plot_comparison
@@ -112,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
             except DmpTampError as exc:
                 # the experiments stand on their own: report the comparison's failure in the page
                 log.warning("IDTMP comparison failed: %s", exc)
-                fragment, note = None, f"IDTMP comparison failed: {exc}"
+                fragment, note = "", f"IDTMP comparison failed: {exc}"
             notes.append(note)
             if fragment:
                 extra.append(fragment)
