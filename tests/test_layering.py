@@ -1,11 +1,14 @@
-"""The algorithm layers must not pull in the simulator or the plotting stack."""
+"""Layering: the algorithm packages pull in neither the simulator nor plotting nor training code.
+
+Each package is imported in a fresh interpreter, so what another test imported cannot hide it.
+"""
 
 import subprocess
 import sys
 
 import pytest
 
-ALGORITHM_PACKAGES = [
+ALGORITHMS = [
     "dmptamp.dmp",
     "dmptamp.improve",
     "dmptamp.shapes",
@@ -15,19 +18,22 @@ ALGORITHM_PACKAGES = [
     "dmptamp.io",
     "dmptamp.errors",
 ]
-HEAVY = ["mujoco", "matplotlib", "sklearn"]
+# the simulator and the executive may import mujoco, but never plotting or the network's trainer
+ONLINE = ["dmptamp.sim", "dmptamp.tamp", "dmptamp.baselines"]
 
 
-@pytest.mark.parametrize("package", ALGORITHM_PACKAGES)
-def test_algorithm_package_imports_no_heavy_modules(package: str) -> None:
-    code = (
-        "import importlib.util, sys\n"
-        f"if importlib.util.find_spec({package!r}) is None: sys.exit(3)\n"
-        f"import {package}\n"
-        f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
-    )
+def _imported(package: str, candidates: list[str]) -> list[str]:
+    code = f"import sys, {package}\nprint(','.join(m for m in {candidates!r} if m in sys.modules))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    if proc.returncode == 3:
-        pytest.skip(f"{package} does not exist yet")
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "", f"{package} imported {proc.stdout.strip()}"
+    return [m for m in proc.stdout.strip().split(",") if m]
+
+
+@pytest.mark.parametrize("package", ALGORITHMS)
+def test_algorithm_package_imports_no_simulator_plotting_or_trainer(package: str) -> None:
+    assert _imported(package, ["mujoco", "matplotlib", "sklearn"]) == []
+
+
+@pytest.mark.parametrize("package", ONLINE)
+def test_online_packages_import_no_plotting_or_trainer(package: str) -> None:
+    assert _imported(package, ["matplotlib", "sklearn"]) == []
