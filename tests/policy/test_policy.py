@@ -81,11 +81,11 @@ def test_ijspeert_policy_meets_the_bar_with_calibration() -> None:
     assert result.policy.formulation == "ijspeert"
 
 
-def test_bare_network_is_close(trained: tuple) -> None:
-    """Without calibration the network alone is near, though not always within, the bar."""
+def test_bare_network_meets_the_bar(trained: tuple) -> None:
+    """With the ridge output layer the network alone is within the bar (seed 0)."""
     result, _ = trained
-    assert result.quality_network.max_rc_error < 0.06
-    assert result.quality_network.max_goal_error < 0.02
+    assert result.quality_network.passed
+    assert result.quality_network.max_goal_error < 0.002
     q = evaluate_policy(result.policy, calibrate=False)
     assert q.max_rc_error == pytest.approx(result.quality_network.max_rc_error)
 
@@ -307,3 +307,39 @@ def test_arbitrary_policy_json_bytes_give_an_artifact_error(trained: tuple, data
         (d / "policy.json").write_bytes(data)
         with pytest.raises(ArtifactError):
             ShapePolicy.load(d)
+
+
+def test_ridge_output_layer_is_the_objectives_minimiser() -> None:
+    """The closed-form output layer zeroes the gradient of MSE/2 + alpha ||W||² / (2n)."""
+    from dmptamp.policy.network import ridge_output_layer
+
+    rng = np.random.default_rng(0)
+    xs, ys = rng.uniform(-1, 1, (300, 2)), rng.uniform(-1, 1, (300, 4))
+    w1, b1 = rng.normal(size=(2, 8)), rng.normal(size=8)
+    n, n_out, alpha = xs.shape[0], ys.shape[1], 1e-3
+    w2, b2 = ridge_output_layer(xs, ys, w1, b1, alpha * n_out)
+    hidden = np.tanh(xs @ w1 + b1)
+    err = hidden @ w2 + b2 - ys
+    grad_w2 = hidden.T @ err / (n * n_out) + alpha * w2 / n
+    grad_b2 = err.sum(axis=0) / (n * n_out)
+    assert np.abs(grad_w2).max() < 1e-12 and np.abs(grad_b2).max() < 1e-12
+    # A perturbed layer is worse.
+    loss = (err**2).mean() / 2 + alpha * (w2**2).sum() / (2 * n)
+    err2 = hidden @ (w2 + 1e-3) + b2 - ys
+    assert (err2**2).mean() / 2 + alpha * ((w2 + 1e-3) ** 2).sum() / (2 * n) > loss
+
+
+def test_solver_alone_still_trains() -> None:
+    """policy.ridge_output=false: MLPRegressor alone (random start), still a working policy."""
+    cfg = apply_overrides(
+        TrainConfig(),
+        [
+            "library.rl_values=[0.3, 0.6]",
+            "policy.ridge_output=false",
+            "policy.max_iter=60",
+        ],
+    )
+    result = train(cfg, seed=0)
+    assert result.quality.passed
+    with_ridge = train(apply_overrides(cfg, ["policy.ridge_output=true"]), seed=0)
+    assert with_ridge.quality_network.max_rc_error < result.quality_network.max_rc_error

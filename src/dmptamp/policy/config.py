@@ -26,11 +26,16 @@ class PolicyConfig:
         activation: Hidden activation (thesis: tanh).
         solver: scikit-learn solver (``"adam"`` or ``"lbfgs"``; the thesis's Levenberg–Marquardt
             is not offered by scikit-learn).
-        max_iter: Epochs (adam) or iterations (lbfgs). The thesis's LM ran at most 40 epochs;
-            adam needs more (250 epochs of 18 minibatches: ~2-3 s here).
+        max_iter: Epochs (adam) or iterations (lbfgs) in all. The thesis's LM ran at most 40
+            epochs; adam from the ridge warm start needs 30 (of 18 minibatches, ≈ 0.3 s here);
+            from a random start it needed 250 (≈ 2.7 s) for a worse fit.
         learning_rate: Adam's initial step.
         batch_size: Adam's minibatch size.
         alpha: L2 penalty.
+        ridge_output: Solve the output layer in closed form (ridge, the exact minimiser of the
+            solver's own objective over that layer) on the initialised network as a warm start,
+            and again on the trained hidden layer at the end (see
+            :func:`~dmptamp.policy.network.fit_network`). False: the solver alone.
         samples_per_run: Thin every run to this many evenly spaced samples (thesis: 882, the
             shortest run's length, so every r_L weighs the same); 0 keeps every sample.
         calibrate: Correct the network's weights at prediction time: a minimum-norm change of the
@@ -42,10 +47,11 @@ class PolicyConfig:
     hidden_units: int = 50
     activation: str = "tanh"
     solver: str = "adam"
-    max_iter: int = 250
+    max_iter: int = 30
     learning_rate: float = 3e-3
     batch_size: int = 500
     alpha: float = 1e-4
+    ridge_output: bool = True
     samples_per_run: int = 882
     calibrate: bool = True
 

@@ -105,6 +105,40 @@ def _span(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.where(flat, lo - 1.0, lo), np.where(flat, hi + 1.0, hi)
 
 
+def ridge_output_layer(
+    xs: np.ndarray,
+    ys: np.ndarray,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    ridge: float,
+    activation: str = "tanh",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form ridge solve of the linear output layer for a fixed hidden layer.
+
+    The classic random-features / extreme-learning-machine step (e.g. Huang et al., Neurocomputing
+    2006; Bishop, PRML §3.1.4): with hidden activations H = act(xs W1 + b1) and A = [H, 1],
+    the output weights minimise ‖A [W2; b2] − ys‖² + ridge ‖W2‖², i.e.
+    [W2; b2] = (AᵀA + ridge·diag(1, …, 1, 0))⁻¹ Aᵀ ys (the bias is not penalised).
+
+    Args:
+        xs: Scaled inputs, shape (n, n_in).
+        ys: Scaled targets, shape (n, n_out).
+        w1: Input → hidden weights, shape (n_in, n_hidden).
+        b1: Hidden biases, shape (n_hidden,).
+        ridge: L2 penalty on the output weights (> 0 keeps the solve well-posed).
+        activation: Hidden activation name.
+
+    Returns:
+        (w2, b2) of shapes (n_hidden, n_out) and (n_out,).
+    """
+    hidden = _ACTIVATIONS[activation](xs @ w1 + b1)
+    a = np.hstack([hidden, np.ones((hidden.shape[0], 1))])
+    penalty = np.full(a.shape[1], ridge)
+    penalty[-1] = 0.0
+    sol = np.linalg.solve(a.T @ a + np.diag(penalty), a.T @ ys)
+    return sol[:-1], sol[-1]
+
+
 def fit_network(
     x: np.ndarray,
     y: np.ndarray,
@@ -112,13 +146,22 @@ def fit_network(
     hidden_units: int = 50,
     activation: str = "tanh",
     solver: str = "adam",
-    max_iter: int = 250,
+    max_iter: int = 30,
     learning_rate: float = 3e-3,
     batch_size: int = 500,
     alpha: float = 1e-4,
+    ridge_output: bool = True,
     seed: int = 0,
 ) -> NetworkWeights:
     """Fit the network with scikit-learn's ``MLPRegressor`` and export its weights.
+
+    With ``ridge_output`` the output layer is solved in closed form
+    (:func:`ridge_output_layer`) twice: once on the network as ``MLPRegressor`` initialised it
+    (its Glorot-uniform weights after a first epoch), as a warm start for the remaining
+    ``max_iter − 1`` epochs of the solver, and once more on the trained hidden layer at the end.
+    The ridge penalty is ``alpha · n_out``, which makes the solve the exact minimiser of
+    ``MLPRegressor``'s own objective (mean squared error / 2 + alpha ‖W‖² / (2 n)) over the
+    output layer. ``MLPRegressor`` stays the trainer of the hidden layer.
 
     Args:
         x: Inputs, shape (n_samples, n_in).
@@ -126,10 +169,11 @@ def fit_network(
         hidden_units: Hidden units.
         activation: Hidden activation (tanh, relu, logistic, identity).
         solver: ``"adam"`` or ``"lbfgs"``.
-        max_iter: Epochs or iterations.
+        max_iter: Epochs or iterations in all.
         learning_rate: Adam's initial learning rate.
         batch_size: Adam's minibatch size.
         alpha: L2 penalty.
+        ridge_output: Warm-start and finish with the closed-form output layer.
         seed: Seed of the initial weights and of the minibatch order (deterministic).
 
     Returns:
@@ -151,6 +195,7 @@ def fit_network(
     y_min, y_max = _span(y.min(axis=0), y.max(axis=0))
     xs = 2.0 * (x - x_min) / (x_max - x_min) - 1.0
     ys = 2.0 * (y - y_min) / (y_max - y_min) - 1.0
+    ridge = alpha * y.shape[1]
     net = MLPRegressor(
         hidden_layer_sizes=(hidden_units,),
         activation=activation,  # type: ignore[arg-type]
@@ -158,16 +203,30 @@ def fit_network(
         alpha=alpha,
         batch_size=min(batch_size, x.shape[0]),
         learning_rate_init=learning_rate,
-        max_iter=max_iter,
+        max_iter=1 if ridge_output else max_iter,
         tol=0.0,
         n_iter_no_change=max_iter + 1,  # run every epoch: a fixed, reproducible amount of work
         random_state=seed,
         shuffle=True,
+        warm_start=ridge_output,
     )
+
+    def solve_output_layer() -> None:
+        # In place: the solver's next fit picks the arrays up as they are.
+        w2, b2 = ridge_output_layer(xs, ys, net.coefs_[0], net.intercepts_[0], ridge, activation)
+        net.coefs_[1][...] = w2
+        net.intercepts_[1][...] = b2
+
     # Tiny matrices: BLAS threads only contend (2 shared cores); one thread is as fast and steadier.
     with warnings.catch_warnings(), threadpool_limits(1):
         warnings.simplefilter("ignore", ConvergenceWarning)
         net.fit(xs, ys)
+        if ridge_output:
+            solve_output_layer()
+            if max_iter > 1:
+                net.set_params(max_iter=max_iter - 1)
+                net.fit(xs, ys)  # warm start from the weights above
+                solve_output_layer()
     return NetworkWeights(
         w1=np.asarray(net.coefs_[0], float),
         b1=np.asarray(net.intercepts_[0], float),

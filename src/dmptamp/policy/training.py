@@ -286,6 +286,7 @@ def train(
         learning_rate=pc.learning_rate,
         batch_size=pc.batch_size,
         alpha=pc.alpha,
+        ridge_output=pc.ridge_output,
         seed=seed,
     )
     policy = ShapePolicy(
