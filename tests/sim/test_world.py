@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from dmptamp.sim import Status, World
+from dmptamp.errors import SimError
+from dmptamp.sim import SceneConfig, Status, World
+from dmptamp.sim.motions import arch_path, transfer
 
 
 def arch(a: np.ndarray, b: np.ndarray, height: float, n: int = 200) -> np.ndarray:
@@ -76,3 +78,30 @@ def test_table_counts_as_an_obstacle(world: World) -> None:
     assert res.status is Status.SUCCESS
     assert not world.is_valid(res.qs[-1])
     assert world.is_valid(res.qs[0])
+
+
+def test_contact_with_the_cube_just_released_is_allowed_only_near_it() -> None:
+    # tall cubes (2.8 x 0.04 m, the generalisation experiment's largest): after a place the
+    # palm sits within the safety margin of the released cube's top
+    world = World(
+        SceneConfig.from_cells(2, 2, {"cube1": (0, 0), "cube2": (0, 1)}, cube_height=0.112)
+    )
+    assert transfer(world, "cube1", (1, 0)).status is Status.SUCCESS
+    obs = world.observe()
+    target = obs.cubes["cube2"]
+    pick = world.ik(arch_path(obs.tip, target.pos, 0.18), target.yaw)
+    assert pick.status is Status.SUCCESS
+    blocked = world.validate(pick.qs, pick_target="cube2")
+    assert blocked.status is Status.COLLISION and blocked.bodies is not None
+    assert blocked.bodies[1] == "cube1" and blocked.i_step == 0
+    assert world.validate(pick.qs, pick_target="cube2", released="cube1").status is Status.SUCCESS
+    # sliding sideways and down against the released cube leaves its zone: a collision
+    slide = world.ik(np.linspace(obs.tip, obs.tip - [0.03, 0.0, 0.03], 30), world.tip_yaw())
+    assert slide.status is Status.SUCCESS
+    hit = world.validate(slide.qs, released="cube1")
+    assert hit.status is Status.COLLISION and hit.bodies is not None and hit.bodies[1] == "cube1"
+    with pytest.raises(SimError, match="unknown cube"):
+        world.validate(pick.qs, released="cube9")
+    ex = world.execute(pick.qs, 1.5, pick_target="cube2", released="cube1")
+    assert ex.status is Status.SUCCESS, ex.message
+    assert world.grasp().cube == "cube2"

@@ -315,6 +315,7 @@ class World:
         self._mink: Any = None
         self._proxy_cube: str | None = None
         self._pick_target: str | None = None  # during execute: contacts with it are expected
+        self._released: str | None = None  # during execute: allowed near the TCP
         self._lift_xy: np.ndarray | None = None
         self._active_robot = np.zeros(0, dtype=int)
         self._active_axial = np.zeros(0, dtype=bool)
@@ -665,6 +666,7 @@ class World:
         place_cell: Cell | None,
         *,
         skip_above: float | None = None,
+        released: str | None = None,
     ) -> tuple[int, int] | float:
         """Check one configuration of the checker model.
 
@@ -700,21 +702,22 @@ class World:
         # An allowed contact stays allowed only inside its zone: the step is capped by the
         # distance to the zone's edge (no point moves further than the bound).
         zone_left = LOOKAHEAD
-        pick_ok: bool | None = None
+        # cubes the gripper may touch while the TCP is near them: the pick target (closing
+        # around it) and the cube just released (the open gripper still surrounds it)
+        near_ok: dict[int, bool] = {}
         table_ok: bool | None = None
         for i in range(n):
             a, b = g1s[i], g2s[i]
             if a in env_set:
                 a, b = b, a
-            if pick_target is not None and b == self._cube_geom[pick_target]:
-                if pick_ok is None:
-                    tip = d.site_xpos[self._tcp]
-                    cube = d.xpos[self._cube_body[pick_target]]
-                    off = math.hypot(tip[0] - cube[0], tip[1] - cube[1])
-                    pick_ok = off < PICK_ZONE
-                    if pick_ok:
+            cube_name = self._cube_of_geom.get(b)
+            if cube_name is not None and cube_name in (pick_target, released):
+                if b not in near_ok:
+                    off = self._tip_offset(d, cube_name)
+                    near_ok[b] = off < PICK_ZONE
+                    if near_ok[b]:
                         zone_left = min(zone_left, PICK_ZONE - off)
-                if pick_ok:  # closing around the cube to be grasped
+                if near_ok[b]:
                     continue
             if a == self._proxy and b == self._table:
                 if table_ok is None:
@@ -729,6 +732,12 @@ class World:
             clearance = min(clearance, dists[i])
         # the zone cap is a distance the path may move, the clearance one that keeps the margin
         return min(clearance, zone_left + safety)
+
+    def _tip_offset(self, d: mujoco.MjData, cube: str) -> float:
+        """XY distance of the TCP from a cube's centre in ``d`` [m]."""
+        tip = d.site_xpos[self._tcp]
+        pos = d.xpos[self._cube_body[cube]]
+        return math.hypot(tip[0] - pos[0], tip[1] - pos[1])
 
     def _proxy_zone_left(self, d: mujoco.MjData, place_cell: Cell | None) -> float:
         """How far the held cube's centre is inside its lift square or the target cell's square
@@ -776,13 +785,15 @@ class World:
         held: str | None = None,
         pick_target: str | None = None,
         place_cell: Cell | None = None,
+        released: str | None = None,
     ) -> ValidationResult:
         """Check a joint trajectory for collisions before executing it.
 
         The arm, the gripper and the held cube are checked against the table and the cubes,
-        with a margin m, except the cube to be grasped at the end of a pick (when the TCP is
-        within 15 mm of it in XY), and the table under the held cube where it is lifted and in
-        the target cell at the end of a place. The path is checked at configurations no more than
+        with a margin m, except the cube to be grasped at the end of a pick and the cube just
+        released at the start of the next movement (each while the TCP is within 15 mm of its
+        centre in XY), and the table under the held cube where it is lifted and in the target
+        cell at the end of a place. The path is checked at configurations no more than
         2m of motion apart (:func:`~dmptamp.sim.kinematics.sweep_bounds` bounds how far any
         point moves), so a collision between two checks would have shown within the margin;
         where every robot geom lies higher than the environment's top by c, the next check is c of
@@ -793,6 +804,7 @@ class World:
             held: The cube in the gripper (default: the world's held cube).
             pick_target: The cube a pick movement ends at.
             place_cell: The cell a place movement ends in.
+            released: The cube the open gripper still surrounds at the start (just placed).
 
         Returns:
             :class:`ValidationResult` with the first colliding waypoint and the body pair.
@@ -802,7 +814,7 @@ class World:
             return ValidationResult(
                 Status.INVALID_INPUT, message=f"qs must be (n, 6), got {qs.shape}"
             )
-        for name in (held, pick_target):
+        for name in (held, pick_target, released):
             if name is not None and name not in self._cube_geom:
                 raise SimError(f"unknown cube {name!r}; cubes: {', '.join(self.cube_names)}")
         lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
@@ -829,7 +841,9 @@ class World:
         safety = self.settings.sweep_margin
         k, n_checked, last = 0, 0, len(dense) - 1
         while True:
-            out = self._check_config(dense[k], pick_target, place_cell, skip_above=top)
+            out = self._check_config(
+                dense[k], pick_target, place_cell, skip_above=top, released=released
+            )
             n_checked += 1
             if isinstance(out, tuple):
                 pair = (self._geom_label(out[0]), self._geom_label(out[1]))
@@ -922,20 +936,29 @@ class World:
         return None
 
     def _unexpected_contact(self) -> tuple[int, int] | None:
-        """First contact of the robot with the table or a cube (not the held one or the pick
-        target), or of the held cube with another cube; vectorised over the contacts."""
+        """First contact of the robot with the table or a cube (not the held one, the pick
+        target, or the cube just released while the TCP is near it), or of the held cube with
+        another cube; vectorised over the contacts."""
         d = self.data
         g = d.contact.geom[: d.ncon]  # (n, 2)
         robot = self._robot_geom[g]
         cube = self._cube_index[g]  # -1 for non-cubes
         held = -2 if self.held is None else self.cube_names.index(self.held)
         target = -2 if self._pick_target is None else self.cube_names.index(self._pick_target)
+        released = -2
+        if self._released is not None and self._tip_offset(d, self._released) < PICK_ZONE:
+            released = self.cube_names.index(self._released)
         one_robot = robot[:, 0] != robot[:, 1]
         other = np.where(robot[:, 0], g[:, 1], g[:, 0])
         other_cube = self._cube_index[other]
         hit_robot = one_robot & (
             (other == self._table)
-            | ((other_cube >= 0) & (other_cube != held) & (other_cube != target))
+            | (
+                (other_cube >= 0)
+                & (other_cube != held)
+                & (other_cube != target)
+                & (other_cube != released)
+            )
         )
         both_cubes = (cube[:, 0] >= 0) & (cube[:, 1] >= 0)
         hit_held = both_cubes & ((cube[:, 0] == held) | (cube[:, 1] == held))
@@ -950,7 +973,12 @@ class World:
         return first, int(g[i, 1] if first == g[i, 0] else g[i, 0])
 
     def execute(
-        self, qs: np.ndarray, duration: float = 2.0, *, pick_target: str | None = None
+        self,
+        qs: np.ndarray,
+        duration: float = 2.0,
+        *,
+        pick_target: str | None = None,
+        released: str | None = None,
     ) -> ExecutionResult:
         """Track a validated joint trajectory in the physics, then settle.
 
@@ -964,6 +992,8 @@ class World:
             duration: Execution time [s].
             pick_target: The cube this movement approaches (its contact with the gripper is not
                 a collision).
+            released: The cube just released: its contact with the gripper is not a collision
+                while the TCP is within 15 mm of its centre (XY), as in :meth:`validate`.
 
         Returns:
             :class:`ExecutionResult`.
@@ -994,9 +1024,14 @@ class World:
         vel = np.gradient(ref, t_ctrl, axis=0)
         vel[-1] = 0.0
         ctrl = ref + vel * (self._kd / self._kp)
+        for name in (pick_target, released):
+            if name is not None and name not in self._cube_geom:
+                raise SimError(f"unknown cube {name!r}; cubes: {', '.join(self.cube_names)}")
         self._pick_target = pick_target
+        self._released = released
         hit = self._advance(round(duration / st.timestep), ctrl, ref)
         self._pick_target = None
+        self._released = None
         if hit is not None:
             self.data.ctrl[self._arm_act] = self.q
             self._advance(round(st.settle_time / st.timestep))

@@ -50,8 +50,8 @@ log = logging.getLogger(__name__)
 STAGES = ("observe", "encode", "policy", "rollout", "ik", "validate", "execute", "check")
 ONLINE_STAGES = tuple(s for s in STAGES if s != "execute")
 MOTION_STAGES = ("encode", "policy", "rollout", "ik", "validate")
-#: XY distance [m] from a just-released cube within which the open gripper may touch it (the
-#: simulator's pick zone, ``dmptamp.sim.world.PICK_ZONE``, slightly inside it).
+#: XY distance [m] of the TCP from a cube under which that cube counts as just released (the open
+#: gripper still surrounds it); the simulator then allows contacts with it near the start.
 RELEASE_ZONE = 0.014
 
 
@@ -205,13 +205,13 @@ class DmpTampSolver:
         held: str | None = None,
         pick_target: str | None = None,
         place_cell: Cell | None = None,
-        released: tuple[str, np.ndarray] | None = None,
+        released: str | None = None,
     ) -> np.ndarray | None:
         """Find a validated joint trajectory for one movement, trying fallback shapes.
 
         ``released`` names the cube the open gripper still surrounds at the start (the cube just
-        placed) and its centre XY: while the tip stays within the simulator's pick zone of it,
-        contacts with it are allowed, as they are when closing around a cube at the end of a pick.
+        placed): the simulator allows contacts with it while the TCP stays near its centre, as
+        it does when closing around a cube at the end of a pick.
         """
         from dmptamp.sim import Status
 
@@ -243,7 +243,13 @@ class DmpTampSolver:
                 continue
             if self.config.executive.check_collisions:
                 with timer("validate"):
-                    val = self._validate(world, ik.qs, ys, held, pick_target, place_cell, released)
+                    val = world.validate(
+                        ik.qs,
+                        held=held,
+                        pick_target=pick_target,
+                        place_cell=place_cell,
+                        released=released,
+                    )
                 if val.status != Status.SUCCESS:
                     tried.update(
                         status=val.status.value,
@@ -262,38 +268,6 @@ class DmpTampSolver:
         record.status = "no_valid_shape"
         record.message = f"none of {n} shapes gave a valid trajectory"
         return None
-
-    @staticmethod
-    def _validate(
-        world: World,
-        qs: np.ndarray,
-        ys: np.ndarray,
-        held: str | None,
-        pick_target: str | None,
-        place_cell: Cell | None,
-        released: tuple[str, np.ndarray] | None,
-    ) -> Any:
-        """``world.validate``; split where the tip leaves the zone of a just-released cube.
-
-        The whole trajectory is checked first (the common case costs one call); only when it
-        collides with the released cube while the tip is still in that cube's zone is it checked
-        again in two pieces, the first allowing contacts with the released cube.
-        """
-        whole = world.validate(qs, held=held, pick_target=pick_target, place_cell=place_cell)
-        if released is None or whole.status.value != "collision" or not whole.bodies:
-            return whole
-        dist = np.hypot(*(ys[:, :2] - released[1]).T)
-        outside = np.flatnonzero(dist >= RELEASE_ZONE)
-        k = int(outside[0]) if len(outside) else len(ys) - 1
-        if released[0] not in whole.bodies or whole.i_step is None or whole.i_step > k or k == 0:
-            return whole
-        first = world.validate(qs[: k + 1], held=held, pick_target=released[0])
-        if first.status.value != "success" or k == len(qs) - 1:
-            return first
-        rest = world.validate(qs[k:], held=held, pick_target=pick_target, place_cell=place_cell)
-        if rest.status.value != "success" and rest.i_step is not None:
-            return dataclasses.replace(rest, i_step=rest.i_step + k)
-        return rest
 
     # ----------------------------------------------------------------------------- movements
     def _pick(
@@ -325,7 +299,7 @@ class DmpTampSolver:
         # the cube just placed, if the open gripper still surrounds it
         released = next(
             (
-                (name, np.asarray(p.pos[:2], float))
+                name
                 for name, p in obs.cubes.items()
                 if name != cube and np.hypot(*(p.pos[:2] - start[:2])) < RELEASE_ZONE
             ),
@@ -346,7 +320,12 @@ class DmpTampSolver:
         if qs is None:
             return record, yaw_now
         with timer("execute"):
-            res = world.execute(qs, duration=self.config.executive.move_duration, pick_target=cube)
+            res = world.execute(
+                qs,
+                duration=self.config.executive.move_duration,
+                pick_target=cube,
+                released=released,
+            )
             grasp = world.grasp() if res.status.value == "success" else None
         if grasp is None:
             record.status, record.message = res.status.value, res.message
