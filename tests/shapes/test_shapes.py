@@ -178,3 +178,17 @@ def test_rc_between_sees_a_dip_between_the_checkpoints() -> None:
     m = measure_shape(ys, start, goal, 0.5)
     assert m.rc == pytest.approx(0.05 / 0.21, abs=1e-3)  # the checkpoints do not see it
     assert m.rc_between == pytest.approx(0.01 / 0.21, abs=1e-3)
+
+
+def test_lockstep_cost_with_scratch_equals_general_path() -> None:
+    """The lock-step path (one checkpoint pair per run), with and without a reused work array."""
+    rng = np.random.default_rng(4)
+    xs = rng.uniform(-0.01, 0.16, (3, 5, 200))  # not sorted: the nearest step is any step
+    zs = rng.uniform(0, 0.1, (3, 5, 200))
+    cps = np.array([[0.05, 0.1], [0.07, 0.08], [0.01, 0.14]])
+    general = shape_cost(xs, zs, 0.001, 0.15, cps[:, None, :])
+    scratch = np.full((3, 5, 2, 200), np.nan)
+    for work in (None, scratch, scratch):  # reused twice: stale contents must not matter
+        lock = shape_cost(xs, zs, 0.001, 0.15, cps, scratch=work)
+        for name in ("cost", "height", "goal_error", "scope"):
+            assert np.array_equal(getattr(lock, name), getattr(general, name))

@@ -39,6 +39,7 @@ def shape_cost(
     checkpoints: np.ndarray,
     goal_weight: float = 10.0,
     scope_margin: float = 0.001,
+    scratch: np.ndarray | None = None,
 ) -> CostTerms:
     """Cost of rollouts on the demonstration geometry.
 
@@ -51,6 +52,10 @@ def shape_cost(
             (n_runs, n_rollouts, n_steps), or broadcastable (..., 2).
         goal_weight: w_g (thesis: 10).
         scope_margin: m (thesis: 0.001 m).
+        scratch: Optional work array of shape (n_runs, n_rollouts, 2, n_steps) for the lock-step
+            path (``xs`` of shape (n_runs, n_rollouts, n_steps)); the caller reuses it across
+            updates so that a cost allocates no large temporaries (each fresh one of a few
+            hundred kB costs page faults: half the PI² time in a fresh process).
 
     Returns:
         The cost terms.
@@ -64,7 +69,9 @@ def shape_cost(
     elif xs.ndim == 3 and checkpoints.shape == (xs.shape[0], 2):
         # Fast path of runs in lock-step: (n_runs, n_rollouts, n_steps), a pair per run.
         n_runs, n_roll, n_steps = xs.shape
-        idx = np.abs(xs[:, :, None, :] - checkpoints[:, None, :, None]).argmin(axis=-1)
+        diff = np.empty((n_runs, n_roll, 2, n_steps)) if scratch is None else scratch
+        np.subtract(xs[:, :, None, :], checkpoints[:, None, :, None], out=diff)
+        idx = np.abs(diff, out=diff).argmin(axis=-1)
         rows = np.arange(n_runs * n_roll)[:, None]
         flat = zs.reshape(n_runs * n_roll, n_steps)[rows, idx.reshape(-1, 2)]
         height = flat.min(axis=-1).reshape(n_runs, n_roll)
@@ -72,6 +79,8 @@ def shape_cost(
         height = heights_at(xs, zs, checkpoints).min(axis=-1)
     goal_error = np.sqrt((length - xs[..., -1]) ** 2 + lateral_end**2 + zs[..., -1] ** 2)
     # −Σ min(0, m + x − x0) − Σ min(0, m + g − x) (x0 = 0) = Σ |clip(x, −m, g + m) − x|
-    scope = np.abs(np.clip(xs, -scope_margin, length + scope_margin) - xs).sum(axis=-1)
+    work = np.empty_like(xs) if scratch is None or xs.ndim != 3 else scratch[:, :, 0]
+    np.clip(xs, -scope_margin, length + scope_margin, out=work)
+    scope = np.abs(np.subtract(work, xs, out=work), out=work).sum(axis=-1)
     cost = -height + goal_weight * goal_error + scope
     return CostTerms(cost=cost, height=height, goal_error=goal_error, scope=scope)

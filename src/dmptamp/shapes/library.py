@@ -254,11 +254,31 @@ def run_pi2_lockstep(
             covariance_decay=pi2.covariance_decay,
         )
 
+    # Work arrays reused by every update (the batch of active runs is a leading slice).
+    n_steps = gt.shape[1]
+    xs_buf = np.empty((n_runs, k + 1, n_steps))
+    zs_buf = np.empty((n_runs, k + 1, n_steps))
+    scratch = np.empty((n_runs, k + 1, 2, n_steps))
+
     def evaluate(theta: np.ndarray, cps: np.ndarray) -> tuple[np.ndarray, ...]:
-        xs = x_base + theta[..., :nb] @ gt
-        zs = theta[..., nb:] @ gt
+        m = theta.shape[0]
+        if theta.shape[1] != k + 1:  # the first samples only (no mean yet): no work arrays
+            xs, zs, work = x_base + theta[..., :nb] @ gt, theta[..., nb:] @ gt, None
+        else:  # one (m (K + 1), n_basis) @ (n_basis, N) product per dimension, in place
+            xs, zs, work = xs_buf[:m], zs_buf[:m], scratch[:m]
+            flat = theta.reshape(-1, 2 * nb)
+            np.matmul(flat[:, :nb], gt, out=xs.reshape(-1, n_steps))
+            xs += x_base
+            np.matmul(flat[:, nb:], gt, out=zs.reshape(-1, n_steps))
         terms = shape_cost(
-            xs, zs, lateral_end, length, cps, library.goal_weight, library.scope_margin
+            xs,
+            zs,
+            lateral_end,
+            length,
+            cps,
+            library.goal_weight,
+            library.scope_margin,
+            scratch=work,
         )
         return terms.cost, terms.height, terms.goal_error
 
