@@ -27,8 +27,9 @@ class PolicyConfig:
         solver: scikit-learn solver (``"adam"`` or ``"lbfgs"``; the thesis's Levenberg–Marquardt
             is not offered by scikit-learn).
         max_iter: Epochs (adam) or iterations (lbfgs) in all. The thesis's LM ran at most 40
-            epochs; adam from the ridge warm start needs 30 (of 18 minibatches, ≈ 0.3 s here);
-            from a random start it needed 250 (≈ 2.7 s) for a worse fit.
+            epochs. With ``ridge_output`` 10 epochs of 18 minibatches (≈ 0.1 s); the held-out
+            figures are the same from 1 to 100 epochs (docs/shapes.md §4). The solver alone
+            needs 250 (≈ 2.7 s) for a worse fit.
         learning_rate: Adam's initial step.
         batch_size: Adam's minibatch size.
         alpha: L2 penalty.
@@ -47,7 +48,7 @@ class PolicyConfig:
     hidden_units: int = 50
     activation: str = "tanh"
     solver: str = "adam"
-    max_iter: int = 30
+    max_iter: int = 10
     learning_rate: float = 3e-3
     batch_size: int = 500
     alpha: float = 1e-4

@@ -146,7 +146,7 @@ def fit_network(
     hidden_units: int = 50,
     activation: str = "tanh",
     solver: str = "adam",
-    max_iter: int = 30,
+    max_iter: int = 10,
     learning_rate: float = 3e-3,
     batch_size: int = 500,
     alpha: float = 1e-4,
