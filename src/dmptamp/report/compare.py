@@ -67,6 +67,13 @@ def plot_comparison(result: Mapping[str, Any], path_png: str | os.PathLike[str])
             if xs:
                 axes[1].plot(xs, med, style, color=colour, marker=marker, ms=4,
                              label=f"{system} {key[:-2]}")  # fmt: skip
+    for r in rows:  # timed-out tasks enter with the limit: the point is a lower bound
+        if r.get("n_timeouts") and r["total_s"]["median"]:
+            axes[0].annotate(
+                f"≥ ({r['n_timeouts']}/{r['n_tasks']} timed out)",
+                (r["plan_length"], r["total_s"]["median"]),
+                textcoords="offset points", xytext=(-95, -3), fontsize=7,
+            )  # fmt: skip
     published = result.get("published", {}).get("task_s", {})
     if published:
         px = sorted(int(k) for k in published)
