@@ -142,7 +142,7 @@ def ur5e_ik_all(
         branches: Indices into :data:`BRANCH_SIGNS` to solve for (default all 8).
 
     Returns:
-        ``(qs, ok)``: joint angles of shape (n, b, 6) [rad] wrapped to (-π, π], and a boolean mask
+        ``(qs, ok)``: joint angles of shape (n, b, 6) [rad] wrapped to [-π, π), and a boolean mask
         (n, b) of the branches that exist (target within reach, not at the wrist singularity).
     """
     d4, d6 = UR5E_D[3], UR5E_D[5]
@@ -196,7 +196,7 @@ def ur5e_ik_all(
     T34 = _inv(T13) @ T14
     th4 = np.arctan2(T34[..., 1, 0], T34[..., 0, 0])
     qs = np.stack([th1, th2, th3, th4, th5, th6], axis=-1)
-    qs = np.angle(np.exp(1j * qs))  # wrap to (-π, π]
+    qs = (qs + np.pi) % (2 * np.pi) - np.pi  # wrap to [-π, π)
     return qs, ok
 
 

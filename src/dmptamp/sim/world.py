@@ -7,10 +7,12 @@ contact filters make every robot geom collide with the table and the cubes only,
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import copy
 import enum
 import functools
+import itertools
 import logging
 import math
 import time
@@ -179,6 +181,10 @@ def fold_yaw(yaw: float | np.ndarray) -> Any:
     return (np.asarray(yaw) + np.pi / 4) % (np.pi / 2) - np.pi / 4
 
 
+# A unit square's corners, counter-clockwise (as :func:`dmptamp.sim.config.footprint`).
+_SQUARE = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+
+
 def _rz(yaw: np.ndarray) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     R = np.zeros((*np.shape(yaw), 3, 3))
@@ -285,6 +291,9 @@ class World:
         self.cube_names = tuple(c.name for c in self.config.cubes)
         self._cube_specs = {c.name: c for c in self.config.cubes}
         self._cube_body = {n: m.body(n).id for n in self.cube_names}
+        self._cube_bodies = np.array([self._cube_body[n] for n in self.cube_names])
+        self._cube_sizes = np.array([c.size for c in self.config.cubes])
+        self._cube_heights = np.array([c.height for c in self.config.cubes])
         self._cube_geom = {n: m.geom(n).id for n in self.cube_names}
         self._cube_qpos = {n: m.jnt_qposadr[m.joint(n + "_free").id] for n in self.cube_names}
         self._weld = {n: m.equality(f"attach_{n}").id for n in self.cube_names}
@@ -518,41 +527,47 @@ class World:
     def observe(self) -> Observation:
         """Cube poses, TCP, joints and the symbolic state (SPEC §8.5)."""
         d = self.data
+        bodies = self._cube_bodies
+        pos = np.array(d.xpos[bodies])  # (k, 3)
+        mats = d.xmat[bodies]  # (k, 9)
+        yaws = fold_yaw(np.arctan2(mats[:, 3], mats[:, 0]))
+        c, s = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
+        half_sides = self._cube_sizes[:, None] / 2
+        lx, ly = _SQUARE[:, 0] * half_sides, _SQUARE[:, 1] * half_sides  # (k, 4)
+        corners = np.stack([pos[:, :1] + c * lx - s * ly, pos[:, 1:2] + s * lx + c * ly], axis=2)
+        quats = np.array(d.xquat[bodies])
         cubes: dict[str, CubePose] = {}
-        for name in self.cube_names:
-            b = self._cube_body[name]
-            pos = np.array(d.xpos[b])
-            R = d.xmat[b].reshape(3, 3)
-            yaw = float(fold_yaw(math.atan2(R[1, 0], R[0, 0])))
+        for i, name in enumerate(self.cube_names):
             spec = self._cube_specs[name]
             cubes[name] = CubePose(
-                pos=pos,
-                yaw=yaw,
+                pos=pos[i],
+                yaw=float(yaws[i]),
                 size=spec.size,
                 height=spec.height,
-                corners=footprint(pos[:2], yaw, spec.size),
-                quat=np.array(d.xquat[b]),
+                corners=corners[i],
+                quat=quats[i],
             )
         occupancy: dict[Cell, str | None] = {c: None for c in self.config.cells}
         partial: list[tuple[str, Cell]] = []
         half = self.cell_square_side / 2
         centres = self._cell_centres  # (m, 2)
-        for name, pose in cubes.items():
-            if name == self.held:
-                continue
-            if pose.pos[2] - pose.height / 2 > self.table_height + 0.005:
-                continue  # lifted or lying on another cube: on no cell
-            off = np.abs(pose.corners[None, :, :] - centres[:, None, :])  # (m, 4, 2)
-            inside = (off <= half).all(axis=(1, 2))
-            # squares whose axis-aligned box the footprint's box touches: candidates for overlap
-            lo, hi = pose.corners.min(axis=0), pose.corners.max(axis=0)
-            near = ((lo < centres + half) & (hi > centres - half)).all(axis=1)
-            for i in np.flatnonzero(inside | near):
-                cell = self.config.cells[i]
-                if inside[i]:
-                    occupancy[cell] = name
-                elif self._overlaps_square(pose.corners, centres[i], half):
-                    partial.append((name, cell))
+        # cubes on the table (not held, not lifted or lying on another cube)
+        on_table = pos[:, 2] - self._cube_heights / 2 <= self.table_height + 0.005
+        if self.held is not None:
+            on_table[self.cube_names.index(self.held)] = False
+        idx = np.flatnonzero(on_table)
+        off = np.abs(corners[idx, None, :, :] - centres[None, :, None, :])  # (k', m, 4, 2)
+        inside = (off <= half).all(axis=(2, 3))  # (k', m)
+        # squares whose axis-aligned box the footprint's box touches: candidates for overlap
+        lo, hi = corners[idx].min(axis=1), corners[idx].max(axis=1)  # (k', 2)
+        near = ((lo[:, None] < centres + half) & (hi[:, None] > centres - half)).all(axis=2)
+        for j, i_cell in zip(*np.nonzero(inside | near), strict=True):
+            name = self.cube_names[idx[j]]
+            cell = self.config.cells[i_cell]
+            if inside[j, i_cell]:
+                occupancy[cell] = name
+            elif self._overlaps_square(corners[idx[j]], centres[i_cell], half):
+                partial.append((name, cell))
         return Observation(
             cubes=cubes,
             tip=self.tip_position(),
@@ -751,23 +766,20 @@ class World:
             left = max(left, half - float(np.abs(xy - self.cell_centre(place_cell)).max()))
         return left
 
-    def _densify(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The path with extra configurations wherever one step may move a point further than
-        twice the margin; returns (configs (m, 6), owning waypoint (m,), cumulative bound (m,))."""
-        step = sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT)  # (n-1,) [m]
-        spacing = 2.0 * self.settings.sweep_margin
-        n_sub = np.maximum(1, np.ceil(step / spacing).astype(int))
-        if (n_sub == 1).all():
-            cum = np.concatenate([[0.0], np.cumsum(step)])
-            return qs, np.arange(len(qs)), cum
-        i_prev = np.repeat(np.arange(len(qs) - 1), n_sub)
-        starts = np.cumsum(n_sub) - n_sub
-        frac = (np.arange(len(i_prev)) - np.repeat(starts, n_sub) + 1) / np.repeat(n_sub, n_sub)
-        dense = qs[i_prev] + (qs[i_prev + 1] - qs[i_prev]) * frac[:, None]
-        dense = np.concatenate([qs[:1], dense])
-        owners = np.concatenate([[0], i_prev + 1])
-        cum = np.concatenate([[0.0], np.cumsum(np.repeat(step / n_sub, n_sub))])
-        return dense, owners, cum
+    @staticmethod
+    def _path_point(qs: np.ndarray, cum: list[float], s: float) -> tuple[np.ndarray, int]:
+        """The configuration at swept-bound distance ``s`` along the path (linear in joint
+        space between waypoints) and the waypoint it is reported as: the segment's end, or
+        the waypoint itself when ``s`` falls on one."""
+        if s <= 0.0:
+            return qs[0], 0
+        if s >= cum[-1]:
+            return qs[-1], len(qs) - 1
+        i = bisect.bisect_right(cum, s) - 1  # cum[i] <= s < cum[i + 1]
+        frac = (s - cum[i]) / (cum[i + 1] - cum[i])
+        if frac <= 0.0:
+            return qs[i], i
+        return qs[i] + frac * (qs[i + 1] - qs[i]), i + 1
 
     def _env_top(self, held: str | None) -> float:
         """Highest point of the table and of every cube but the held one, z [m]."""
@@ -836,18 +848,18 @@ class World:
             d.qpos[self._arm_qpos] = qs[0]
             mujoco.mj_kinematics(self._check_model, d)
             self._lift_xy = np.array(d.geom_xpos[self._proxy][:2])
-        dense, owners, cum = self._densify(qs)
+        # cum[i]: bound on how far any robot point has moved at waypoint i [m]
+        steps = sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT)
+        cum = [0.0, *itertools.accumulate(steps.tolist())]
         top = self._env_top(held)
         safety = self.settings.sweep_margin
-        k, n_checked, last = 0, 0, len(dense) - 1
+        s, n_checked = 0.0, 0
         while True:
-            out = self._check_config(
-                dense[k], pick_target, place_cell, skip_above=top, released=released
-            )
+            q, i = self._path_point(qs, cum, s)
+            out = self._check_config(q, pick_target, place_cell, skip_above=top, released=released)
             n_checked += 1
             if isinstance(out, tuple):
                 pair = (self._geom_label(out[0]), self._geom_label(out[1]))
-                i = int(owners[k])
                 return ValidationResult(
                     Status.COLLISION,
                     i,
@@ -855,13 +867,13 @@ class World:
                     f"{pair[0]} hits {pair[1]} at waypoint {i}",
                     n_checked,
                 )
-            if k == last:
+            if s >= cum[-1]:
                 return ValidationResult(Status.SUCCESS, n_checked=n_checked)
-            # Conservative advancement: with clearance c at this configuration, nothing can come
-            # closer than the safety margin before the path has moved any point by c - safety.
-            reach = max(out - safety, 0.0)
-            k_next = int(np.searchsorted(cum, cum[k] + reach, side="right")) - 1
-            k = min(last, max(k + 1, k_next))
+            # Conservative advancement: with clearance c here, nothing comes closer than the
+            # safety margin m before any point has moved by c - m. The step is at least 2m:
+            # both ends then have clearance >= m, so every configuration between them is within
+            # m of motion of one end and cannot touch.
+            s = min(cum[-1], s + max(out - safety, 2.0 * safety))
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
