@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -42,6 +43,23 @@ def whole_process(n_runs: int) -> tuple[list[float], list[dict]]:
             summaries.append(json.loads((out / "train.json").read_text()))
         print(f"  run {i + 1}: {walls[-1]:.2f} s", flush=True)
     return walls, summaries
+
+
+def import_seconds(module: str, n: int = 3) -> float:
+    """Median seconds to import ``module`` in a fresh interpreter that has numpy loaded."""
+    code = (
+        "import time, numpy; t = time.perf_counter(); "
+        f"import {module}; print(time.perf_counter() - t)"
+    )
+    times = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", code], capture_output=True, text=True, check=True
+            ).stdout
+        )
+        for _ in range(n)
+    ]
+    return statistics.median(times)
 
 
 def matmul_gflops() -> float:
@@ -91,10 +109,14 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5, help="whole-process runs (default 5)")
     args = parser.parse_args()
 
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"dmptamp train (defaults) as a whole process, {args.runs} runs:")
     walls, summaries = whole_process(args.runs)
     med = statistics.median(walls)
-    print(f"  median {med:.2f} s (min {min(walls):.2f}, max {max(walls):.2f}); target <= 10 s")
+    print(
+        f"  median {med:.2f} s (min {min(walls):.2f}, max {max(walls):.2f}); "
+        "target <= 10 s, aim <= 5 s"
+    )
     print(f"  thesis {THESIS_TOTAL_S:.0f} s -> {THESIS_TOTAL_S / med:.0f}x faster")
 
     print("stage breakdown (median over runs, in-process seconds):")
@@ -102,7 +124,26 @@ def main() -> None:
         values = [s["seconds"][key] for s in summaries]
         print(f"  {key:<14} {statistics.median(values):8.3f} s")
     overhead = med - statistics.median(s["seconds"]["total"] for s in summaries)
-    print(f"  {'rest':<14} {overhead:8.3f} s (imports, checks written, plot, files)")
+    print(f"  {'rest':<14} {overhead:8.3f} s (interpreter, imports, plot, files)")
+    sk, mpl, dm = (
+        import_seconds(m)
+        for m in (
+            "sklearn.neural_network",
+            "matplotlib.pyplot",
+            "dmptamp.policy, dmptamp.commands.train",
+        )
+    )
+    print(
+        f"  imports (fresh interpreter, median of 3): scikit-learn {sk:.3f} s (inside the "
+        f"'policy' stage), matplotlib {mpl:.3f} s, dmptamp {dm:.3f} s"
+    )
+    q, qn = summaries[0]["quality"], summaries[0]["quality_network_only"]
+    print(
+        f"held-out check ({q['n_checked']} pairs): policy max |r_c error| "
+        f"{q['max_rc_error']:.2e}, max d_g {q['max_goal_error']:.2e} "
+        f"({'pass' if q['passed'] else 'FAIL'}); bare network {qn['max_rc_error']:.4f}, "
+        f"{qn['max_goal_error']:.3%} ({'pass' if qn['passed'] else 'fail'}); bar 0.02, 0.5 %"
+    )
 
     updates = summaries[0]["updates_per_run"]
     n_updates = sum(updates)
@@ -120,6 +161,7 @@ def main() -> None:
         f"{floor * 1e6:.2f} us -> measured is {per_update / floor:.0f}x the arithmetic floor "
         "(the rest is numpy call overhead on tiny arrays)"
     )
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print("on-line cost of the policy (median):")
     for name, us in online_costs().items():
         print(f"  {name:<30} {us:7.1f} us")

@@ -96,6 +96,9 @@ def plot_shapes(result: Any, path: Path) -> None:
         ax.set_xlim(-0.01, length + 0.01)
         ax.set_ylim(-0.01, 0.19)
         ax.set_aspect("equal")
+        # Few fixed ticks: matplotlib builds every tick as artists, the largest part of the plot.
+        ax.set_xticks([0.0, 0.05, 0.1, 0.15])
+        ax.set_yticks([0.0, 0.05, 0.1, 0.15])
         ax.tick_params(labelsize=7)
     for ax in axes.flat[len(rls) :]:
         ax.axis("off")
