@@ -106,3 +106,22 @@ def test_report_writes_a_png_and_html_with_every_row(tmp_path: Path) -> None:
     assert fragment.count("<tr>") == len(rows) + 1
     assert "as published" in fragment and "compare.png" in fragment
     assert "4.5 s" in fragment
+
+
+@pytest.mark.slow
+def test_quick_comparison_end_to_end(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The quick run on the real stack: every system solves every task; rows are consistent."""
+    from dmptamp.bench.compare import run_comparison
+
+    monkeypatch.setenv("DMPTAMP_CACHE_DIR", str(tmp_path))
+    data = run_comparison(quick=True).to_dict()
+    assert {r["system"] for r in data["rows"]} == {"dmptamp", "dmptamp-optimal", "idtmp"}
+    for row in data["rows"]:
+        assert row["success_rate"] == 1.0, row
+        parts = sum(row[k]["median"] for k in ("task_s", "motion_s", "integration_s"))
+        assert parts > 0
+    for task in data["tasks"]:
+        assert task["executed_plan_length"] >= task["plan_length"]
+        if task["system"] != "dmptamp":  # optimal task planning: shortest plans
+            assert task["executed_plan_length"] == task["plan_length"]
+    assert data["training"] is not None and data["training"]["seconds"]["total"] > 0
