@@ -192,9 +192,8 @@ def ur5e_ik_all(
     ok &= np.abs(arg3) <= 1.0
     th3 = s3 * np.arccos(np.clip(arg3, -1.0, 1.0))
     th2 = np.arctan2(p14y, p14x) - np.arctan2(a3 * np.sin(th3), a2 + a3 * np.cos(th3))
-    T13 = _dh(th2, 1) @ _dh(th3, 2)
-    T34 = _inv(T13) @ T14
-    th4 = np.arctan2(T34[..., 1, 0], T34[..., 0, 0])
+    # T14's rotation is Rz(θ2 + θ3 + θ4) Rx(α4): its first column gives the sum of the three
+    th4 = np.arctan2(T14[..., 1, 0], T14[..., 0, 0]) - th2 - th3
     qs = np.stack([th1, th2, th3, th4, th5, th6], axis=-1)
     qs = (qs + np.pi) % (2 * np.pi) - np.pi  # wrap to [-π, π)
     return qs, ok

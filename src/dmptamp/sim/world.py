@@ -695,7 +695,8 @@ class World:
         safety = self.settings.sweep_margin
         d.qpos[self._arm_qpos] = q
         mujoco.mj_kinematics(m, d)
-        if skip_above is not None:
+        # the pads reach below the TCP: unless the TCP is that high, no geom is either
+        if skip_above is not None and d.site_xpos[self._tcp, 2] > skip_above + LOOKAHEAD:
             # lowest point: capsules and cylinders by their axis, other geoms by their sphere
             idx = self._active_robot
             low = d.geom_xpos[idx, 2] - np.where(
