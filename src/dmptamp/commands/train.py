@@ -53,12 +53,11 @@ def train_config(args: argparse.Namespace) -> Any:
 def plot_shapes(result: Any, path: Path) -> None:
     """Per r_L: PI² trajectories (solid) beside the policy's reproductions (dashed) at equal r_c.
 
-    Drawn on the demonstration geometry (0.15 m along X); dots mark the two checkpoints.
+    Drawn on the demonstration geometry (0.15 m along X, Z up, equal scales); grey lines mark the
+    two checkpoints. All panels share one matplotlib ``Axes`` (offset copies of the geometry)
+    and no pyplot: ten separate axes with their ticks took most of the plot's 0.5 s.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from dmptamp.shapes import checkpoint_fractions
 
@@ -71,46 +70,49 @@ def plot_shapes(result: Any, path: Path) -> None:
     rls = list(policy.trained_rl)
     n_cols = 5
     n_rows = int(np.ceil(len(rls) / n_cols))
-    fig, axes = plt.subplots(
-        n_rows,
-        n_cols,
-        figsize=(3.2 * n_cols, 2.4 * n_rows + 0.5),
-        squeeze=False,
-        sharex=True,
-        sharey=True,
-    )
-    colours = plt.get_cmap("viridis")(np.linspace(0.1, 0.9, levels.size))
-    for ax, (i_run, rl) in zip(axes.flat, enumerate(rls), strict=False):
+    pitch_x, pitch_z, top = length + 0.04, 0.24, 0.18  # panel spacing and height [m]
+    x_lim = (-0.01, (n_cols - 1) * pitch_x + length + 0.01)
+    z_lim = (-0.01, (n_rows - 1) * pitch_z + top + 0.03)
+    width = 13.0  # inches; the height follows from the equal scales (+ 0.5 in for the title)
+    plot_height = width * (z_lim[1] - z_lim[0]) / (x_lim[1] - x_lim[0])
+    fig = Figure(figsize=(width, plot_height + 0.5))
+    ax = fig.add_axes((0.0, 0.0, 1.0, plot_height / (plot_height + 0.5)))
+    colours = [
+        (0.27, 0.0, 0.33),
+        (0.23, 0.32, 0.55),
+        (0.13, 0.57, 0.55),
+        (0.37, 0.79, 0.38),
+        (0.99, 0.91, 0.14),
+    ]  # viridis at 0.1 … 0.9
+    for i_run, rl in enumerate(rls):
+        ox = (i_run % n_cols) * pitch_x
+        oz = (n_rows - 1 - i_run // n_cols) * pitch_z
         mask = ds.run == i_run
         rcs, weights = ds.rc[mask], ds.weights[mask]
+        ax.plot([ox, ox + length], [oz, oz], color="0.6", lw=0.8)
+        for frac in checkpoint_fractions(rl):
+            ax.plot([ox + frac * length] * 2, [oz, oz + top], color="0.85", lw=0.6, zorder=0)
         for level, colour in zip(levels, colours, strict=True):
             k = int(np.argmin(np.abs(rcs - level)))
             ys = dmp.rollout(start, goal, policy.full_weights(weights[k])).ys
-            ax.plot(ys[:, 0], ys[:, 2], color=colour, lw=1.4)
+            ax.plot(ox + ys[:, 0], oz + ys[:, 2], color=colour, lw=1.4)
             rc = float(np.clip(rcs[k], *policy.rc_range))
             yp = dmp.rollout(start, goal, policy.full_weights(policy.predict(rc, rl))).ys
-            ax.plot(yp[:, 0], yp[:, 2], color=colour, lw=1.0, ls="--")
-        for frac in checkpoint_fractions(rl):
-            ax.axvline(frac * length, color="0.8", lw=0.6, zorder=0)
-        ax.set_title(f"r_L = {rl:g}  ({int(mask.sum())} updates)", fontsize=9)
-        ax.set_xlim(-0.01, length + 0.01)
-        ax.set_ylim(-0.01, 0.19)
-        ax.set_aspect("equal")
-        # Few fixed ticks: matplotlib builds every tick as artists, the largest part of the plot.
-        ax.set_xticks([0.0, 0.05, 0.1, 0.15])
-        ax.set_yticks([0.0, 0.05, 0.1, 0.15])
-        ax.tick_params(labelsize=7)
-    for ax in axes.flat[len(rls) :]:
-        ax.axis("off")
+            ax.plot(ox + yp[:, 0], oz + yp[:, 2], color=colour, lw=1.0, ls="--")
+        label = f"r_L = {rl:g}  ({int(mask.sum())} updates)"
+        ax.text(ox + 0.5 * length, oz + top + 0.01, label, ha="center", fontsize=9)
+    ax.set_xlim(*x_lim)
+    ax.set_ylim(*z_lim)
+    ax.set_aspect("equal")
+    ax.axis("off")
     fig.suptitle(
         f"{policy.formulation}: PI² samples (solid) and policy (dashed) at r_c = "
         + ", ".join(f"{v:g}" for v in levels)
-        + "  [x, z in m]",
+        + f"  (each panel: x 0–{length:g} m, z up, same scale; grey: checkpoints)",
         fontsize=10,
+        y=0.99,
     )
-    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.07, top=0.87, wspace=0.08, hspace=0.3)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def run(args: argparse.Namespace) -> int:
