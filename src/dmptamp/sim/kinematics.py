@@ -18,15 +18,14 @@ shape (n, 6) [rad]; a *branch* is one of the 8 sign choices (shoulder, wrist, el
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 # UR5e DH parameters as the Menagerie MJCF encodes them (body offsets of ur5e.xml) [m].
 UR5E_D = np.array([0.163, 0.0, 0.0, 0.134, 0.1, 0.1])
 UR5E_A = np.array([0.0, -0.425, -0.392, 0.0, 0.0, 0.0])
 UR5E_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
-
-# _DISTAL[j, k]: point k (frame origins 1..6, then the TCP) moves with joint j + 1.
-_DISTAL = np.arange(7)[None, :] >= np.arange(6)[:, None]
 
 # The 8 branches as signs (shoulder, wrist, elbow), in a fixed order.
 BRANCH_SIGNS = np.array(
@@ -79,6 +78,11 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     distal chain from its axis: distance to a line is convex, so the largest distance over each
     link lies at the frame origins, and the TCP plus ``extent`` covers the gripper and the cube.
 
+    The distances are invariant under joint 1's rotation, so the frame origins and the TCP are
+    computed in closed form in frame 1's axes (u along x1, w along y1 = world z, t along z1; the
+    axes of joints 2 to 4 are parallel to z1), with the same DH parameters as :func:`ur5e_frames`
+    (``tests/sim/test_kinematics.py`` compares the two).
+
     Args:
         qs: Joint trajectory, shape (n, 6) [rad].
         flange2tcp: The TCP in the flange frame, shape (4, 4).
@@ -88,21 +92,50 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     Returns:
         Bounds, shape (n - 1,) [m].
     """
-    F = ur5e_frames(qs)  # (n, 7, 4, 4)
-    tcp = (F[:, 6] @ flange2tcp)[:, :3, 3]
-    pts = np.concatenate([F[:, 1:, :3, 3], tcp[:, None]], axis=1)  # (n, 7, 3): origins 1..6, TCP
-    o = F[:, :6, :3, 3]  # (n, 6, 3): joint j+1 turns about frame j's z axis through its origin
-    z = F[:, :6, :3, 2]
-    # squared distance to the axis: |v|² - (v·z)², component by component (fast for 3-vectors)
-    vx = pts[:, None, :, 0] - o[:, :, None, 0]  # (n, 6, 7)
-    vy = pts[:, None, :, 1] - o[:, :, None, 1]
-    vz = pts[:, None, :, 2] - o[:, :, None, 2]
-    along = vx * z[:, :, None, 0] + vy * z[:, :, None, 1] + vz * z[:, :, None, 2]
-    dist_sq = vx * vx + vy * vy + vz * vz - along * along
-    dist_sq = np.where(_DISTAL[None], dist_sq, 0.0)  # only points distal to the joint
-    r = np.sqrt(np.maximum(dist_sq.max(axis=2), 0.0)) + extent
+    q = np.asarray(qs, dtype=float)
+    a2, a3 = UR5E_A[1], UR5E_A[2]
+    d4, d5, d6 = UR5E_D[3], UR5E_D[4], UR5E_D[5]
+    c, s = np.cos(q), np.sin(q)
+    th23 = q[:, 1] + q[:, 2]
+    th234 = th23 + q[:, 3]
+    c23, s23 = np.cos(th23), np.sin(th23)
+    c234, s234 = np.cos(th234), np.sin(th234)
+    c5, s5, c6, s6 = c[:, 4], s[:, 4], c[:, 5], s[:, 5]
+    # origins 2 and 3 (in the plane t = 0), 4 = 3 + d4 z1, 5 = 4 + d5 z4 with z4 = (s234, -c234, 0)
+    u2, w2 = a2 * c[:, 1], a2 * s[:, 1]
+    u3, w3 = u2 + a3 * c23, w2 + a3 * s23
+    u5, w5 = u3 + d5 * s234, w3 - d5 * c234
+    zu, zw, zt = -s5 * c234, -s5 * s234, c5  # z5 = -s5 x4 + c5 z1
+    u6, w6, t6 = u5 + d6 * zu, w5 + d6 * zw, d4 + d6 * zt
+    # TCP = o6 + tx x6 + ty y6 + tz z5 with x6 = c6 x5 + s6 y5, y6 = -s6 x5 + c6 y5,
+    # x5 = c5 x4 + s5 z1, y5 = -z4
+    tx, ty, tz = flange2tcp[:3, 3]
+    ax, ay = tx * c6 - ty * s6, tx * s6 + ty * c6  # TCP - o6 = ax x5 + ay y5 + tz z5
+    ut = u6 + ax * c5 * c234 - ay * s234 + tz * zu
+    wt = w6 + ax * c5 * s234 + ay * c234 + tz * zw
+    tt = t6 + ax * s5 + tz * zt
+    d4s = np.full_like(u2, d4)
+    U = np.stack([u2, u3, u3, u5, u6, ut], axis=1)  # origins 2..6 (4 above 3 along t) and TCP
+    W = np.stack([w2, w3, w3, w5, w6, wt], axis=1)
+    T = np.stack([np.zeros_like(u2), np.zeros_like(u2), d4s, d4s, t6, tt], axis=1)
+
+    def sq_to_axis(du: Any, dw: Any, dt: Any, au: Any, aw: Any, at: Any) -> Any:
+        along = du * au + dw * aw + dt * at
+        return du * du + dw * dw + dt * dt - along * along
+
+    r_sq = np.empty((len(q), 6))
+    r_sq[:, 0] = (U * U + T * T).max(axis=1)  # joint 1: the world z axis through origin 1
+    r_sq[:, 1] = (U * U + W * W).max(axis=1)  # joint 2: along z1 through origin 1
+    r_sq[:, 2] = ((U[:, 1:] - u2[:, None]) ** 2 + (W[:, 1:] - w2[:, None]) ** 2).max(axis=1)
+    r_sq[:, 3] = ((U[:, 3:] - u3[:, None]) ** 2 + (W[:, 3:] - w3[:, None]) ** 2).max(axis=1)
+    r_sq[:, 4] = np.maximum(  # joint 5: along z4 through origin 4 (origin 5 lies on it)
+        sq_to_axis(u6 - u3, w6 - w3, t6 - d4, s234, -c234, 0.0),
+        sq_to_axis(ut - u3, wt - w3, tt - d4, s234, -c234, 0.0),
+    )
+    r_sq[:, 5] = sq_to_axis(ut - u5, wt - w5, tt - d4, zu, zw, zt)  # joint 6: along z5
+    r = np.sqrt(np.maximum(r_sq, 0.0)) + extent
     lever = np.maximum(r[:-1], r[1:])
-    return (np.abs(np.diff(qs, axis=0)) * lever).sum(axis=1)
+    return (np.abs(np.diff(q, axis=0)) * lever).sum(axis=1)
 
 
 def _inv(T: np.ndarray) -> np.ndarray:
