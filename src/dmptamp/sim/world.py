@@ -208,7 +208,7 @@ def _analytic_ur5e(
 ) -> IKResult:
     """Closed-form UR5e IK of every waypoint, one continuous branch (see kinematics.py)."""
     T = world.flange_targets(tips, yaws)
-    T06 = np.linalg.inv(world._base2world) @ T
+    T06 = world._world2base @ T
     qs, i_failed, msg = ur5e_ik_path(T06, q_start, world.joint_limits, world.settings.max_ik_step)
     if qs is None:
         return IKResult(Status.IK_FAILED, np.zeros((0, 6)), i_failed, msg)
@@ -337,6 +337,8 @@ class World:
         self._base2world = np.eye(4)
         self._base2world[:3, 3] = [0.0, 0.0, self.config.table_height]
         self._flange2tcp = np.linalg.inv(self._site_pose(self._flange)) @ self._site_pose(self._tcp)
+        self._world2base = np.linalg.inv(self._base2world)
+        self._tcp2flange = np.linalg.inv(self._flange2tcp)
 
         self._cell_centres = np.array([self.config.cell_centre(c) for c in self.config.cells])
         self._build_checker()
@@ -512,7 +514,6 @@ class World:
         T = np.zeros((n, 4, 4))
         T[:, :3, :3] = _rz(np.asarray(yaws, dtype=float)) @ FLANGE_DOWN
         T[:, 3, 3] = 1.0
-        tcp2flange = np.linalg.inv(self._flange2tcp)
         # flange = tcp_pose @ inv(flange2tcp); the TCP's rotation equals the flange's times a
         # constant, so compose in that order.
         R_tcp = T[:, :3, :3] @ self._flange2tcp[:3, :3]
@@ -520,7 +521,7 @@ class World:
         T_tcp[:, :3, :3] = R_tcp
         T_tcp[:, :3, 3] = tips
         T_tcp[:, 3, 3] = 1.0
-        return T_tcp @ tcp2flange
+        return T_tcp @ self._tcp2flange
 
     # -- observation --------------------------------------------------------------------------
 
