@@ -807,11 +807,14 @@ class World:
         with a margin m, except the cube to be grasped at the end of a pick and the cube just
         released at the start of the next movement (each while the TCP is within 15 mm of its
         centre in XY), and the table under the held cube where it is lifted and in the target
-        cell at the end of a place. The path is checked at configurations no more than
-        2m of motion apart (:func:`~dmptamp.sim.kinematics.sweep_bounds` bounds how far any
-        point moves), so a collision between two checks would have shown within the margin;
-        where every robot geom lies higher than the environment's top by c, the next check is c of
-        motion further (conservative advancement).
+        cell at the end of a place. :func:`~dmptamp.sim.kinematics.sweep_bounds` bounds how far
+        any robot point moves along the path (linear in joint space between waypoints). Where a
+        configuration has clearance c (the nearest reported contact, the look-ahead if none, or
+        the vertical gap above the environment), the next check is max(c − m, 2m) of that bound
+        further (conservative advancement): with c − m nothing comes closer than m; with 2m both
+        checks have clearance >= m and every configuration between is within m of motion of one
+        of them, so it cannot touch. Near an allowed contact the step is capped by the distance
+        to the edge of its zone.
 
         Args:
             qs: Joint trajectory, shape (n, 6) [rad].
