@@ -82,7 +82,7 @@ def test_ijspeert_policy_meets_the_bar_with_calibration() -> None:
 
 
 def test_bare_network_meets_the_bar(trained: tuple) -> None:
-    """With the ridge output layer the network alone is within the bar for seed 0 (3 of seeds 0-7)."""
+    """With the ridge output layer the bare network is within the bar: seed 0 (3 of 0-7)."""
     result, _ = trained
     assert result.quality_network.passed
     assert result.quality_network.max_goal_error < 0.002
