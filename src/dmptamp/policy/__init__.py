@@ -2,7 +2,10 @@
 
 As the thesis (Urbaniak 2021, SPEC §7): a network with one hidden layer of 50 tanh units, inputs
 (r_c, r_L) and 20 outputs (10 X weights, then 10 Z weights) min-max scaled to [−1, 1], fitted on
-every PI² sample. Fit with scikit-learn's MLPRegressor (imported lazily); prediction in numpy.
+every PI² sample (thinned to 882 per run). Fit with scikit-learn's MLPRegressor (imported
+lazily), its output layer solved in closed form (ridge; the random-features / extreme learning
+machine step of Huang et al. 2006) before and after the solver's epochs (``ridge_output_layer``);
+prediction in numpy.
 By default the prediction is followed by an exact calibration (goal closure and height scaling,
 see :class:`PolicyConfig`); ``policy.calibrate = false`` gives the bare network.
 
@@ -18,7 +21,7 @@ Notation:
 
 from dmptamp.policy.config import PolicyConfig, TrainConfig
 from dmptamp.policy.default import cache_dir, default_policy
-from dmptamp.policy.network import NetworkWeights, fit_network
+from dmptamp.policy.network import NetworkWeights, fit_network, ridge_output_layer
 from dmptamp.policy.shape_policy import FORMAT_VERSION, PolicyInputError, ShapePolicy
 from dmptamp.policy.training import (
     QualityReport,
@@ -43,6 +46,7 @@ __all__ = [
     "evaluate_interpolation",
     "evaluate_policy",
     "fit_network",
+    "ridge_output_layer",
     "train",
     "write_training",
 ]
