@@ -18,6 +18,7 @@ shape (n, 6) [rad]; a *branch* is one of the 8 sign choices (shoulder, wrist, el
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -301,14 +302,52 @@ def ur5e_ik_path(
     Returns:
         As :func:`select_branch`.
     """
-    q0, ok0 = ur5e_ik_all(T06[:1])
-    if ok0[0].any():
-        wrapped = np.angle(np.exp(1j * (q0[0] - q_start[None, :])))
-        dist = np.where(ok0[0], np.linalg.norm(wrapped, axis=1), np.inf)
+    # Usually the path starts where the arm is: q_start's own branch then solves the first
+    # waypoint within a few mrad of it, and no other branch can be nearer.
+    b = branch_of(q_start, T06[0])
+    qs_b, ok_b = ur5e_ik_all(T06, np.array([b]))
+    if not (ok_b[0, 0] and _wrapped_distance(qs_b[0, 0], q_start) < SAME_BRANCH_TOLERANCE):
+        q0, ok0 = ur5e_ik_all(T06[:1])
+        if not ok0[0].any():
+            qs_all, ok = ur5e_ik_all(T06)
+            return select_branch(qs_all, ok, q_start, limits, max_step)
+        dist = np.where(ok0[0], _wrapped_distance(q0[0], q_start), np.inf)
         b = int(np.argmin(dist))
         qs_b, ok_b = ur5e_ik_all(T06, np.array([b]))
-        qs, _, _ = select_branch(qs_b, ok_b, q_start, limits, max_step)
-        if qs is not None:
-            return qs, None, ""
+    qs, _, _ = select_branch(qs_b, ok_b, q_start, limits, max_step)
+    if qs is not None:
+        return qs, None, ""
     qs_all, ok = ur5e_ik_all(T06)
     return select_branch(qs_all, ok, q_start, limits, max_step)
+
+
+#: Joint distance [rad] under which a waypoint's solution counts as lying on q_start's branch.
+SAME_BRANCH_TOLERANCE = 0.05
+
+
+def _wrapped_distance(qs: np.ndarray, q: np.ndarray) -> Any:
+    """Euclidean joint distance with every difference wrapped into [-π, π) [rad]."""
+    return np.linalg.norm((qs - q + np.pi) % (2 * np.pi) - np.pi, axis=-1)
+
+
+def branch_of(q: np.ndarray, T06: np.ndarray) -> int:
+    """The index into :data:`BRANCH_SIGNS` of the branch that ``q`` lies on for the pose ``T06``.
+
+    The elbow and wrist signs are those of θ3 and θ5 (each solved as ± an arccos); the shoulder
+    sign is the one of the two θ1 solutions for ``T06``'s wrist centre nearer ``q``'s θ1.
+
+    Args:
+        q: Joints, shape (6,) [rad].
+        T06: A flange pose in the base frame, shape (4, 4).
+    """
+    p05 = T06[:3, 3] - UR5E_D[5] * T06[:3, 2]
+    psi = math.atan2(p05[1], p05[0])
+    phi = math.acos(max(-1.0, min(1.0, UR5E_D[3] / max(math.hypot(p05[0], p05[1]), 1e-12))))
+
+    def off(th: float) -> float:
+        return abs((q[0] - th + math.pi) % (2 * math.pi) - math.pi)
+
+    s1 = off(psi + phi + math.pi / 2) <= off(psi - phi + math.pi / 2)
+    s5 = (q[4] + math.pi) % (2 * math.pi) - math.pi >= 0.0
+    s3 = (q[2] + math.pi) % (2 * math.pi) - math.pi >= 0.0
+    return 4 * (not s1) + 2 * (not s5) + (not s3)
