@@ -146,8 +146,8 @@ def test_a_cube_knocked_into_another_cell_makes_the_executive_replan(policy: Any
 def test_twenty_tasks_every_action_succeeds_at_the_first_attempt(
     policy: Any, experiment: str
 ) -> None:
-    # default movement duration (2 s): at 1 s the palm brushes a just-released tall cube while
-    # lifting off, which execution reports as a collision (the retry then succeeds)
+    # default movement duration (2 s); tall cubes: the next pick starts with the palm within the
+    # margin of the cube just released, which validation and execution allow near its centre
     solver = DmpTampSolver(policy)
     result = run_specs(experiment, make_tasks(experiment, 20, seed=0), solver).to_dict()
     s = result["summary"]
