@@ -162,3 +162,37 @@ def test_twenty_tasks_every_action_succeeds_at_the_first_attempt(
     if experiment == "standard":
         assert s["distinct_place_obstacle_inputs"] == 5  # thesis: 5
         assert 0.1 - 1e-9 <= s["rc_min"] and s["rc_max"] <= 0.31
+
+
+def test_the_pick_after_placing_a_tall_cube_passes_its_released_cube_to_the_simulator(
+    policy: Any,
+) -> None:
+    # Ĥ = 0.112 m (2.8 x 0.04, the generalisation maximum): after placing cube1 the palm sits
+    # within the margin of its top; the next pick is valid only with cube1 named as released.
+    from dmptamp.sim import World
+
+    task = Task(
+        3, 3, start={"cube1": (0, 0), "cube2": (0, 2)}, goal={"cube1": (2, 0), "cube2": (2, 2)}
+    )
+    spec = TaskSpec(task, Variation(cube_height=0.112), (0, 0))
+    calls: list[tuple[str | None, str | None]] = []
+    without: list[str] = []  # status of the same pick validated without the allowance
+
+    class RecordingWorld(World):
+        def validate(self, qs: Any, **kwargs: Any) -> Any:
+            calls.append((kwargs.get("pick_target"), kwargs.get("released")))
+            if kwargs.get("released") is not None:
+                plain = {k: v for k, v in kwargs.items() if k != "released"}
+                without.append(super().validate(qs, **plain).status.value)
+            return super().validate(qs, **kwargs)
+
+    world = RecordingWorld(scene_config(spec))
+    result = DmpTampSolver(policy, config=FAST).solve(task, world, np.random.default_rng(0))
+    assert result.status is SolveStatus.SUCCESS, result.message
+    assert all(a["first_attempt_success"] for a in result.actions)
+    first = result.plan[0].cube
+    second = result.plan[1].cube
+    assert (second, first) in calls  # one call for the pick, the released cube named
+    assert "collision" in without
+    occupancy = world.observe().occupancy
+    assert occupancy[(2, 0)] == "cube1" and occupancy[(2, 2)] == "cube2"
