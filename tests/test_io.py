@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dmptamp.errors import ArtifactError
-from dmptamp.io import atomic_directory, read_json, read_npz, write_json, write_npz
+from dmptamp.io import atomic_directory, atomic_path, read_json, read_npz, write_json, write_npz
 
 
 def test_json_and_npz_round_trip(tmp_path: Path) -> None:
@@ -50,3 +50,15 @@ def test_written_files_get_the_ordinary_mode(tmp_path: Path) -> None:
     plain = tmp_path / "plain"
     plain.write_text("")
     assert path.stat().st_mode & 0o777 == plain.stat().st_mode & 0o777
+
+
+def test_atomic_path_renames_on_success_and_cleans_up_on_failure(tmp_path: Path) -> None:
+    target = tmp_path / "video.mp4"
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(b"frames")
+    assert target.read_bytes() == b"frames"
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("ffmpeg died")
+    assert target.read_bytes() == b"frames"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["video.mp4"]
