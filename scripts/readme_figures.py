@@ -10,7 +10,9 @@ block is typed by hand.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
+import statistics
 import sys
 from pathlib import Path
 from typing import Any
@@ -32,12 +34,30 @@ def _ms(stat: dict[str, float]) -> str:
     return f"{1000 * stat['median']:.1f} ms (max {1000 * stat['max']:.1f})"
 
 
+def _place_rc_range(summary: dict[str, Any]) -> str:
+    rcs = [
+        a["place"]["inputs"][0]
+        for t in summary["_tasks"]
+        for a in t["actions"]
+        if a.get("place") and a["place"].get("inputs")
+    ]
+    return f"{min(rcs):.2f} – {max(rcs):.2f}"
+
+
+def _eight_action_online(summary: dict[str, Any]) -> str:
+    times = sorted(t["online_compute_s"] for t in summary["_tasks"] if t["plan_length"] == 8)
+    if not times:
+        return "–"
+    return f"{1000 * statistics.median(times):.1f} ms ({len(times)} tasks)"
+
+
 def experiments_table(demo: Path) -> list[str]:
     rows = [
         "| | standard | thesis | generalize | thesis |",
         "| --- | --- | --- | --- | --- |",
     ]
-    s = {e: read_json(demo / f"results_{e}.json")["summary"] for e in ("standard", "generalize")}
+    data = {e: read_json(demo / f"results_{e}.json") for e in ("standard", "generalize")}
+    s = {e: d["summary"] | {"_tasks": d["tasks"]} for e, d in data.items()}
 
     def row(label: str, value: Any, thesis: Any) -> str:
         t = thesis if isinstance(thesis, dict) else {"standard": thesis, "generalize": thesis}
@@ -64,13 +84,16 @@ def experiments_table(demo: Path) -> list[str]:
             lambda x: f"{x['distinct_inputs']} ({x['distinct_place_obstacle_inputs']})",
             THESIS["distinct"],
         ),
-        row("r_c range", lambda x: f"{x['rc_min']:.2f} – {x['rc_max']:.2f}", THESIS["rc"]),
+        row("plan lengths", lambda x: f"{min(x['plan_lengths'])}–{max(x['plan_lengths'])}", "5–10"),
+        row("r_c range (all movements)", lambda x: f"{x['rc_min']:.2f} – {x['rc_max']:.2f}", "–"),
+        row("r_c range of places", _place_rc_range, THESIS["rc"]),
         row("online compute per task, median", lambda x: _ms(x["online_compute_s"]), "–"),
         row(
             "online compute per action, median",
             lambda x: _ms(x["online_compute_per_action_s"]),
             "–",
         ),
+        row("online compute per 8-action task, median", _eight_action_online, "≈ 0.33 s *"),
         row("task planning per task (whole call)", lambda x: _ms(x["task_planning_s"]), "–"),
         row("task planning, search alone", lambda x: _ms(x["search_s"]), "2–8 ms"),
     ]
@@ -134,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     block = [
         BEGIN,
         f"Produced by `make demo` then `make figures` ({platform.machine()}, "
-        f"{len(__import__('os').sched_getaffinity(0))} cores, Python {platform.python_version()}); "
+        f"{len(os.sched_getaffinity(0))} cores, Python {platform.python_version()}); "
         "one run, seed 0, timings are wall-clock medians on a shared machine.",
         "",
         "**Offline training** (`dmptamp train`, defaults):",
@@ -144,6 +167,11 @@ def main(argv: list[str] | None = None) -> int:
         "**The experiments** (`dmptamp demo`: 20 tasks each, the same policy):",
         "",
         *experiments_table(args.demo),
+        "",
+        "\\* the thesis's motion generation alone (MATLAB), without IK or collision checks. "
+        "Online compute is everything but simulated execution: encoding, policy, DMP rollout, IK, "
+        "validation, observation, checks and task planning. The r_c range of all movements "
+        "includes picks clipped to the trained range (tall cubes close by).",
         "",
     ]
     compare_path = args.demo / "compare.json"
