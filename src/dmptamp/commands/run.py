@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from dmptamp.commands import add_config_arguments
 from dmptamp.errors import InputError
 
 
@@ -45,15 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="simulated seconds per movement (default: the executive config's, 2.0)",
     )
-    parser.add_argument("--config", type=Path, default=None, help="TOML file of TampConfig")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config value, e.g. executive.max_attempts=3",
-    )
+    add_config_arguments(parser, "TampConfig", "executive.max_attempts=3")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

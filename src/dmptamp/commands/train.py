@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from dmptamp.commands import add_config_arguments
 from dmptamp.errors import ShapeError
 
 
@@ -26,15 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="DMP formulation: thesis (default) or ijspeert (overrides dmp.formulation)",
     )
-    parser.add_argument("--config", type=Path, default=None, help="TOML file of TrainConfig")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config value, e.g. pi2.sigma=0.05",
-    )
+    add_config_arguments(parser, "TrainConfig", "pi2.sigma=0.05")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-plot", action="store_true", help="do not draw shapes.png")
 
