@@ -139,17 +139,6 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     return (np.abs(np.diff(q, axis=0)) * lever).sum(axis=1)
 
 
-def _inv(T: np.ndarray) -> np.ndarray:
-    """Inverse of rigid transforms, shape (..., 4, 4)."""
-    R = T[..., :3, :3]
-    Rt = np.swapaxes(R, -1, -2)
-    out = np.zeros_like(T)
-    out[..., :3, :3] = Rt
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3])
-    out[..., 3, 3] = 1.0
-    return out
-
-
 def ur5e_fk(qs: np.ndarray) -> np.ndarray:
     """Flange poses of the UR5e in its base frame.
 
@@ -214,20 +203,29 @@ def ur5e_ik_all(
     y0x, y0y = R[:, 1, 0, None], R[:, 1, 1, None]
     th6 = np.arctan2((-x0y * sn1 + y0y * c1) / sn5_safe, (x0x * sn1 - y0x * c1) / sn5_safe)
 
-    # Planar 3R problem for θ2, θ3, θ4.
-    T01 = _dh(th1, 0)
-    T45 = _dh(th5, 4)
-    T56 = _dh(th6, 5)
-    T14 = _inv(T01) @ T06[:, None] @ _inv(T45 @ T56)
+    # Planar 3R problem for θ2, θ3, θ4, in frame 1: only T14's x-y translation and first
+    # column are needed, so they are formed from the flange axes (x6, y6, z6 = columns of R)
+    # instead of the products T01⁻¹ T06 (T45 T56)⁻¹. With α5 = -π/2, α6 = 0 and a5 = a6 = 0:
+    # x5 = c6 x6 - s6 y6, y5 = s6 x6 + c6 y6, z5 = z6; z4 = -y5, x4 = c5 x5 - s5 z5;
+    # o4 = o5 - d5 z4 = p05 + d5 y5. Frame 1 has x1 = (c1, s1, 0), y1 = world z, origin d1 up.
+    d1, d5 = UR5E_D[0], UR5E_D[4]
+    c6, sn6 = np.cos(th6), np.sin(th6)
+    cn5 = np.cos(th5)
+    x6, y6, z6 = R[:, :, 0, None], R[:, :, 1, None], R[:, :, 2, None]  # (n, 3, 1)
+    x5 = c6[:, None] * x6 - sn6[:, None] * y6  # (n, 3, b)
+    y5 = sn6[:, None] * x6 + c6[:, None] * y6
+    x4 = cn5[:, None] * x5 - sn5[:, None] * z6
+    o4 = p05[:, :, None] + d5 * y5
     # The three parallel axes make a planar 2R arm in frame 1's x-y plane.
-    p14x, p14y = T14[..., 0, 3], T14[..., 1, 3]
+    p14x = c1 * o4[:, 0] + sn1 * o4[:, 1]
+    p14y = o4[:, 2] - d1
     r14_sq = p14x**2 + p14y**2
     arg3 = (r14_sq - a2**2 - a3**2) / (2 * a2 * a3)
     ok &= np.abs(arg3) <= 1.0
     th3 = s3 * np.arccos(np.clip(arg3, -1.0, 1.0))
     th2 = np.arctan2(p14y, p14x) - np.arctan2(a3 * np.sin(th3), a2 + a3 * np.cos(th3))
     # T14's rotation is Rz(θ2 + θ3 + θ4) Rx(α4): its first column gives the sum of the three
-    th4 = np.arctan2(T14[..., 1, 0], T14[..., 0, 0]) - th2 - th3
+    th4 = np.arctan2(x4[:, 2], c1 * x4[:, 0] + sn1 * x4[:, 1]) - th2 - th3
     qs = np.stack([th1, th2, th3, th4, th5, th6], axis=-1)
     qs = (qs + np.pi) % (2 * np.pi) - np.pi  # wrap to [-π, π)
     return qs, ok

@@ -185,13 +185,12 @@ def fold_yaw(yaw: float | np.ndarray) -> Any:
 _SQUARE = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 
 
-def _rz(yaw: np.ndarray) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros((*np.shape(yaw), 3, 3))
-    R[..., 0, 0], R[..., 0, 1] = c, -s
-    R[..., 1, 0], R[..., 1, 1] = s, c
-    R[..., 2, 2] = 1.0
-    return R
+def _rigid_inv(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform, shape (4, 4)."""
+    out = np.eye(4)
+    out[:3, :3] = T[:3, :3].T
+    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return out
 
 
 # TCP orientation at yaw 0: fingers close along world Y, approach straight down (columns: the
@@ -279,6 +278,11 @@ class World:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in S.ARM_JOINTS])
+        a0 = int(self._arm_qpos[0])
+        # a view of the arm's joints in the checker's qpos is a slice when they are contiguous
+        self._arm_qview: slice | np.ndarray = (
+            slice(a0, a0 + 6) if (self._arm_qpos == np.arange(a0, a0 + 6)).all() else self._arm_qpos
+        )
         self._arm_act = np.array([m.actuator(a).id for a in S.ARM_ACTUATORS])
         self._grip_act = m.actuator(S.GRIPPER_ACTUATOR).id
         self._tcp = m.site(S.TCP_SITE).id
@@ -379,6 +383,7 @@ class World:
         self._check_robot = robot
         self._check_env = env
         self._env_set = {int(g) for g in np.flatnonzero(env)}
+        self._cube_geom_ids = np.array(list(self._cube_geom.values()), dtype=int)
         self._zone_half = self.cell_square_side / 2 + 0.005
 
     def _check_reachability(self) -> None:
@@ -510,18 +515,21 @@ class World:
         Returns:
             ``flange2world`` transforms, shape (n, 4, 4).
         """
-        n = len(tips)
-        T = np.zeros((n, 4, 4))
-        T[:, :3, :3] = _rz(np.asarray(yaws, dtype=float)) @ FLANGE_DOWN
+        tips = np.asarray(tips, dtype=float)
+        c, s = np.cos(yaws), np.sin(yaws)
+        # rotation Rz(yaw) @ FLANGE_DOWN: columns (-s, c, 0), (c, s, 0), (0, 0, -1)
+        T = np.zeros((len(tips), 4, 4))
+        T[:, 0, 0], T[:, 0, 1] = -s, c
+        T[:, 1, 0], T[:, 1, 1] = c, s
+        T[:, 2, 2] = -1.0
         T[:, 3, 3] = 1.0
-        # flange = tcp_pose @ inv(flange2tcp); the TCP's rotation equals the flange's times a
-        # constant, so compose in that order.
-        R_tcp = T[:, :3, :3] @ self._flange2tcp[:3, :3]
-        T_tcp = np.zeros((n, 4, 4))
-        T_tcp[:, :3, :3] = R_tcp
-        T_tcp[:, :3, 3] = tips
-        T_tcp[:, 3, 3] = 1.0
-        return T_tcp @ self._tcp2flange
+        # flange = tcp_pose @ inv(flange2tcp) and the TCP's rotation is the flange's times
+        # flange2tcp's, so the flange sits at tip - R_flange @ t (t: the TCP in the flange frame)
+        tx, ty, tz = self._flange2tcp[:3, 3]
+        T[:, 0, 3] = tips[:, 0] + s * tx - c * ty
+        T[:, 1, 3] = tips[:, 1] - c * tx - s * ty
+        T[:, 2, 3] = tips[:, 2] + tz
+        return T
 
     # -- observation --------------------------------------------------------------------------
 
@@ -623,9 +631,10 @@ class World:
 
     def _set_proxy(self, held: str | None) -> None:
         m = self._check_model
-        for name, g in self._cube_geom.items():
-            on = self._check_env[g] and name != held
-            m.geom_conaffinity[g] = 1 if on else 0
+        cubes = self._cube_geom_ids
+        m.geom_conaffinity[cubes] = self._check_env[cubes]
+        if held is not None:
+            m.geom_conaffinity[self._cube_geom[held]] = 0
         self._proxy_cube = held
         robot = self._check_robot.copy()
         robot[self._proxy] = held is not None
@@ -650,7 +659,7 @@ class World:
         base = np.eye(4)
         base[:3, :3] = d.xmat[self._gripper_base].reshape(3, 3)
         base[:3, 3] = d.xpos[self._gripper_base]
-        cube2base = np.linalg.inv(base) @ self._site_pose(self._tcp) @ rel
+        cube2base = _rigid_inv(base) @ self._site_pose(self._tcp) @ rel
         m.geom_pos[self._proxy] = cube2base[:3, 3]
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, cube2base[:3, :3].flatten())
@@ -666,7 +675,7 @@ class World:
         T = np.eye(4)
         T[:3, :3] = self.data.xmat[b].reshape(3, 3)
         T[:3, 3] = self.data.xpos[b]
-        return np.linalg.inv(self._site_pose(self._tcp)) @ T
+        return _rigid_inv(self._site_pose(self._tcp)) @ T
 
     def _geom_label(self, g: int) -> str:
         if g == self._proxy:
@@ -694,7 +703,7 @@ class World:
         """
         m, d = self._check_model, self._check_data
         safety = self.settings.sweep_margin
-        d.qpos[self._arm_qpos] = q
+        d.qpos[self._arm_qview] = q
         mujoco.mj_kinematics(m, d)
         # the pads reach below the TCP: unless the TCP is that high, no geom is either
         if skip_above is not None and d.site_xpos[self._tcp, 2] > skip_above + LOOKAHEAD:
