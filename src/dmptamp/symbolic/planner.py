@@ -34,9 +34,11 @@ from types import MappingProxyType
 from typing import Any, Literal
 
 from dmptamp.errors import InputError, Registry, SymbolicError
+from dmptamp.symbolic import grounding
+from dmptamp.symbolic.grounding import ParsedProblem
 from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_pddl
 from dmptamp.symbolic.search import SearchOutcome, best_first_search
-from dmptamp.symbolic.strips import StripsTask, astar_lmcut, lazy_gbfs_ff
+from dmptamp.symbolic.strips import astar_lmcut, lazy_gbfs_ff
 from dmptamp.symbolic.task import PickPlace, Task
 from dmptamp.symbolic.validate import PlanValidationError, validate_plan
 
@@ -58,6 +60,9 @@ SATISFICING_SEARCH = "lazy-gbfs-ff"
 #: A* with deferred evaluation, vectorised LM-cut) or ``astar`` (dmptamp.symbolic.search with
 #: pyperplan's LM-cut).
 OPTIMAL_SEARCH = "astar-lmcut"
+#: reuse parsed domains and grounded operators across calls (dmptamp.symbolic.grounding; exact:
+#: the same plans as grounding from scratch). False grounds every call from scratch.
+USE_GROUNDING_CACHE = True
 
 
 class PddlError(SymbolicError, InputError):
@@ -151,26 +156,35 @@ def _split_step(text: str) -> tuple[str, ...]:
 
 
 def _pyperplan_parse(domain_text: str, problem_text: str) -> Any:
-    from pyperplan.pddl.parser import Parser  # type: ignore[import-untyped]
+    """The pyperplan problem of the two texts (the parsed domain is cached by its text)."""
+    return _parse(domain_text, problem_text).problem
 
-    parser = Parser(None)
-    parser.domInput = domain_text
-    parser.probInput = problem_text
+
+def _parse(domain_text: str, problem_text: str) -> ParsedProblem:
     try:
-        domain = parser.parse_domain(read_from_file=False)
-        return parser.parse_problem(domain, read_from_file=False)
-    except Exception as exc:  # pyperplan raises ValueError/SemanticError/ParseError alike
-        raise PddlError(f"pyperplan cannot read the PDDL: {exc}") from None
+        return grounding.parse(domain_text, problem_text, cache=USE_GROUNDING_CACHE)
+    except grounding.PddlParseError as exc:
+        raise PddlError(str(exc)) from None
 
 
-def _run_inprocess(problem: Any, mode: str, deadline: float | None) -> _Outcome:
+def _run_inprocess(parsed: ParsedProblem, mode: str, deadline: float | None) -> _Outcome:
     from pyperplan.grounding import ground  # type: ignore[import-untyped]
     from pyperplan.heuristics.lm_cut import LmCutHeuristic  # type: ignore[import-untyped]
     from pyperplan.heuristics.relaxation import hFFHeuristic  # type: ignore[import-untyped]
 
+    bitmask = mode == "optimal" and OPTIMAL_SEARCH == "astar-lmcut"
+    bitmask |= mode == "satisficing" and SATISFICING_SEARCH == "lazy-gbfs-ff"
     t0 = time.perf_counter()
+    pp_task: Any = None
+    cached = False
     try:
-        task = ground(problem)
+        if bitmask:
+            grounded = grounding.ground_problem(parsed, cache=USE_GROUNDING_CACHE)
+            strips, cached = grounded.task, grounded.cached
+            n_ops, solved_at_start = len(strips.op_names), strips.goal & strips.init == strips.goal
+        else:  # the pyperplan-object searches (benchmarks/bench_plan.py compares them)
+            pp_task = ground(parsed.problem)
+            n_ops, solved_at_start = len(pp_task.operators), pp_task.goals <= pp_task.initial_state
     except Exception as exc:
         return _Outcome(PlanStatus.ERROR, (), None, f"pyperplan grounding failed: {exc}", {})
     ground_s = time.perf_counter() - t0
@@ -178,27 +192,28 @@ def _run_inprocess(problem: Any, mode: str, deadline: float | None) -> _Outcome:
         return _Outcome(
             PlanStatus.TIMEOUT, (), None, f"timed out while grounding ({ground_s:.3f} s)", {}
         )
-    if task.goals <= task.initial_state:
-        stats = {"ground_actions": len(task.operators), "expanded": 0, "evaluated": 0}
+    if solved_at_start:
+        stats = {"ground_actions": n_ops, "expanded": 0, "evaluated": 0}
         return _Outcome(PlanStatus.SOLVED, (), 0.0, "the start satisfies the goal", stats)
-    if mode == "optimal" and OPTIMAL_SEARCH == "astar-lmcut":
+    if mode == "optimal" and bitmask:
         algorithm = "astar+lmcut"
-        res = astar_lmcut(StripsTask.from_pyperplan(task), deadline)
+        res = astar_lmcut(strips, deadline)
     elif mode == "optimal":
         algorithm = "astar+pyperplan-lmcut"
-        res = best_first_search(task, LmCutHeuristic(task), "astar", deadline)
-    elif SATISFICING_SEARCH == "lazy-gbfs-ff":
+        res = best_first_search(pp_task, LmCutHeuristic(pp_task), "astar", deadline)
+    elif bitmask:
         algorithm = "lazy-gbfs+ff"
-        res = lazy_gbfs_ff(StripsTask.from_pyperplan(task), deadline)
+        res = lazy_gbfs_ff(strips, deadline)
     else:
         algorithm = f"{SATISFICING_SEARCH}+pyperplan-hff"
-        res = best_first_search(task, hFFHeuristic(task), SATISFICING_SEARCH, deadline)
+        res = best_first_search(pp_task, hFFHeuristic(pp_task), SATISFICING_SEARCH, deadline)
     stats = {
-        "ground_actions": len(task.operators),
+        "ground_actions": n_ops,
         "expanded": res.expanded,
         "evaluated": res.evaluated,
+        "grounding_cached": int(cached),
     }
-    how = f"{algorithm}, grounding {ground_s:.4f} s"
+    how = f"{algorithm}, grounding {ground_s:.4f} s{' (cached)' if cached else ''}"
     if res.outcome is SearchOutcome.SOLVED:
         steps = tuple(_split_step(op) for op in res.operators)
         return _Outcome(PlanStatus.SOLVED, steps, res.search_s, how, stats)
@@ -342,8 +357,7 @@ def plan_task(
             message="the start satisfies the goal",
         )
     if chosen == "inprocess":
-        problem = _pyperplan_parse(DOMAIN_PDDL, problem_pddl(task))
-        out = _run_inprocess(problem, mode, deadline)
+        out = _run_inprocess(_parse(DOMAIN_PDDL, problem_pddl(task)), mode, deadline)
     else:
         from dmptamp.symbolic.model import up_problem
 
@@ -513,7 +527,7 @@ def plan_pddl(
     parsed_pp = None
     if chosen == "inprocess":
         try:
-            parsed_pp = _pyperplan_parse(domain_text, problem_text)
+            parsed_pp = _parse(domain_text, problem_text)
         except PddlError as exc:
             if engine != "auto":
                 raise
