@@ -4,6 +4,9 @@ Prints medians of the whole planner call (model, parsing, grounding, search, val
 the search alone as each engine reports it, for
 
 1. 3x3 grid, 8 cubes, random SPEC §2 tasks: every engine x mode (the target: whole call <= 50 ms);
+1b. the grounding cache (dmptamp.symbolic.grounding): whole call of 8-action tasks grounded
+   afresh every call vs with parsed domain and ground operators reused, interleaved in one run,
+   and where the cached call's time goes;
 2. the in-process engine's searches: satisficing: eager GBFS and lazy GBFS with preferred
    operators on pyperplan's hFF, and lazy GBFS on the bitmask form with the vectorised hFF
    (dmptamp.symbolic.strips, the default); optimal: eager A* with pyperplan's LM-cut and A*
@@ -24,7 +27,14 @@ import time
 import numpy as np
 
 import dmptamp.symbolic.planner as planner
-from dmptamp.symbolic import optimal_plan_length, plan_task, random_task, task_with_plan_length
+from dmptamp.symbolic import (
+    grounding,
+    optimal_plan_length,
+    plan_task,
+    random_task,
+    task_with_plan_length,
+)
+from dmptamp.symbolic.pddl import DOMAIN_PDDL, problem_pddl
 
 
 def med(xs: list[float]) -> float:
@@ -78,6 +88,45 @@ def up_pyperplan(tasks: list) -> None:
               f"excess length {np.mean(lengths):.2f}")  # fmt: skip
 
 
+def cache_section(rng: np.random.Generator, n: int) -> None:
+    """Grounding afresh vs the grounding cache on 8-action tasks, interleaved per task."""
+    tasks = [task_with_plan_length(rng, 8) for _ in range(2 * n)]
+    print(f"\n== 1b. grounding cache, {len(tasks)} tasks of optimal length 8 (3x3, 8 cubes), "
+          "inprocess satisficing, interleaved")  # fmt: skip
+    fresh, warm, cold_first = [], [], []
+    grounding.clear_caches()
+    for i, t in enumerate(tasks):
+        planner.USE_GROUNDING_CACHE = False
+        a = plan_task(t, engine="inprocess", timeout=60)
+        planner.USE_GROUNDING_CACHE = True
+        b = plan_task(t, engine="inprocess", timeout=60)
+        assert a.steps == b.steps, "cached and fresh grounding gave different plans"
+        fresh.append(a.planner_s)
+        (cold_first if i == 0 else warm).append(b.planner_s)
+    # where the cached call's time goes (same tasks, all cached now)
+    text, parse, ground_, search = [], [], [], []
+    for t in tasks:
+        t0 = time.perf_counter()
+        prob = problem_pddl(t)
+        t1 = time.perf_counter()
+        parsed = grounding.parse(DOMAIN_PDDL, prob)
+        t2 = time.perf_counter()
+        grounding.ground_problem(parsed)
+        t3 = time.perf_counter()
+        r = plan_task(t, engine="inprocess", timeout=60)
+        text.append(t1 - t0)
+        parse.append(t2 - t1)
+        ground_.append(t3 - t2)
+        search.append(r.search_s or 0.0)
+    print(f"fresh grounding every call  whole med {med(fresh) * 1e3:6.2f} ms")
+    print(f"grounding cache (warm)      whole med {med(warm) * 1e3:6.2f} ms  "
+          f"(first call, cold: {cold_first[0] * 1e3:.2f} ms)")  # fmt: skip
+    print(f"ratio fresh / cached: {med(fresh) / med(warm):.1f}x; plans identical on all tasks")
+    print(f"cached call: problem text {med(text) * 1e3:.3f} ms, parse {med(parse) * 1e3:.3f} ms, "
+          f"ground {med(ground_) * 1e3:.3f} ms, search {med(search) * 1e3:.3f} ms")  # fmt: skip
+    print(f"cache: {grounding.cache_info()}")
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
     n = 5 if quick else 15
@@ -101,6 +150,8 @@ def main() -> None:
         rows["fast-downward", "satisficing"]["whole"] / rows["inprocess", "satisficing"]["whole"]
     )
     print(f"ratio fast-downward / inprocess (satisficing, whole call): {ratio:.1f}x")
+
+    cache_section(rng, n)
 
     print("\n== 2. in-process searches (hFF), same tasks")
     for search in ("gbfs", "lazy-gbfs", "lazy-gbfs-ff"):

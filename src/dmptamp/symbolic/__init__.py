@@ -2,8 +2,9 @@
 
 Formulation: the thesis's STRIPS domain (Urbaniak 2021, §3; one predicate, one action), solved by
 general PDDL planners: Fast Downward (Helmert 2006) through unified-planning, and pyperplan's
-grounder and heuristics with an in-process best-first search for small problems. Plans are
-validated on the model before use.
+grounder and heuristics with an in-process best-first search for small problems (parsed domains
+and grounded operators are cached across calls, exactly: :mod:`dmptamp.symbolic.grounding`).
+Plans are validated on the model before use.
 
 Notation:
 

@@ -14,7 +14,7 @@ one call here
 3. per call sets the initial state and goal bitmasks and re-does pyperplan's relevance analysis
    (least fixpoint: goal facts, plus the preconditions of every operator that adds or deletes a
    relevant fact; then effects are cut to relevant facts and operators without one dropped) on
-   the bitmasks.
+   the bitmasks, once per goal (cached in the skeleton).
 
 The result equals ``StripsTask.from_pyperplan(ground(problem))`` on every field the searches
 read (the tests check it), so cached and uncached calls give the same plans. A goal fact that
@@ -38,7 +38,8 @@ from dmptamp.symbolic.strips import StripsTask
 
 #: How many grounded skeletons (and parsed domains) stay cached, least recently used dropped.
 MAX_CACHED_GROUNDINGS = 8
-#: How many relevance-pruned variants one skeleton keeps (keyed by the relevant-fact set).
+#: How many relevance-pruned variants one skeleton keeps (keyed by the relevant-fact set); the
+#: relevant-fact set of up to 16x as many goals is kept too.
 MAX_PRUNED_VARIANTS = 16
 
 
@@ -82,6 +83,7 @@ class _Skeleton:
     touching: tuple[tuple[int, ...], ...]  # per fact: operators that add or delete it
     all_effects: int  # union of all effect masks
     variants: OrderedDict[int, StripsTask]  # relevant facts -> pruned operators
+    relevant: OrderedDict[int, int]  # goal facts -> relevant facts
 
 
 class _Lru:
@@ -197,6 +199,7 @@ def _build_skeleton(problem: Any) -> _Skeleton:
         touching=tuple(tuple(t) for t in touching),
         all_effects=all_effects,
         variants=OrderedDict(),
+        relevant=OrderedDict(),
     )
 
 
@@ -310,8 +313,13 @@ def ground_problem(parsed: ParsedProblem, cache: bool = True) -> Grounded:
     goal_mask = 0
     for g in goal_idx:
         goal_mask |= 1 << g
-    relevant = _relevant_facts(sk, goal_idx)
     with _lock:
+        relevant = sk.relevant.get(goal_mask)
+        if relevant is None:
+            relevant = _relevant_facts(sk, goal_idx)
+            sk.relevant[goal_mask] = relevant
+            while len(sk.relevant) > MAX_PRUNED_VARIANTS * 16:
+                sk.relevant.popitem(last=False)
         pruned = _pruned(sk, relevant)
     task = dataclasses.replace(
         pruned,

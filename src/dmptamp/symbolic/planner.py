@@ -5,7 +5,9 @@ Engines (registry :data:`ENGINES`):
 * ``inprocess`` — in-process: pyperplan's PDDL parser and grounder; satisficing: lazy GBFS with
   hFF and preferred operators on a bitmask STRIPS form (:mod:`dmptamp.symbolic.strips`);
   optimal: A* with deferred evaluation and a vectorised LM-cut on the same form. No process
-  start, so thesis-size problems plan in milliseconds.
+  start, and the parsed domain and the ground operators are reused across calls with the same
+  domain, objects and static facts (:mod:`dmptamp.symbolic.grounding`; exact, the same plans as
+  grounding afresh), so thesis-size problems plan in about a millisecond or two.
 * ``fast-downward`` — Fast Downward (Helmert, JAIR 2006) through unified-planning
   (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
   (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
