@@ -15,7 +15,10 @@ the search alone as each engine reports it, for
 3. growth with optimal plan length 3..12 (3x3, 8 cubes), satisficing and optimal;
 4. larger worlds: 4x4 with 15 cubes and 5x5 with 24 cubes (one free cell).
 
-Run: .venv/bin/python benchmarks/bench_plan.py [--quick]
+``--compare`` instead runs ``dmptamp compare --quick --seeds 3`` twice in this process, grounding
+afresh on every call and then with the grounding cache (outputs in out/bench_plan_compare_*).
+
+Run: .venv/bin/python benchmarks/bench_plan.py [--quick | --compare]
 """
 
 from __future__ import annotations
@@ -127,7 +130,22 @@ def cache_section(rng: np.random.Generator, n: int) -> None:
     print(f"cache: {grounding.cache_info()}")
 
 
+def compare_both() -> None:
+    """The whole system's online time per task with fresh grounding, then with the cache."""
+    from dmptamp.cli import main as cli_main
+
+    for use_cache in (False, True):
+        planner.USE_GROUNDING_CACHE = use_cache
+        grounding.clear_caches()
+        print(f"== dmptamp compare --quick --seeds 3, USE_GROUNDING_CACHE={use_cache}", flush=True)
+        out = f"out/bench_plan_compare_{'cached' if use_cache else 'fresh'}"
+        cli_main(["compare", "--quick", "--seeds", "3", "--out", out])
+
+
 def main() -> None:
+    if "--compare" in sys.argv:
+        compare_both()
+        return
     quick = "--quick" in sys.argv
     n = 5 if quick else 15
     t0 = time.perf_counter()
