@@ -1,5 +1,7 @@
 """The grounding cache: cached tasks equal pyperplan's grounding, plans match, no stale reuse."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pyperplan.grounding import ground
@@ -86,6 +88,16 @@ def test_static_facts_and_relevance_pruning_match_pyperplan() -> None:
     # a goal fact no operator mentions (a static fact): the uncached route, still exact
     got = check_against_pyperplan(WALK_DOMAIN, walk_problem(chain, "(adj p1 p2)"))
     assert not got.cached
+
+
+def test_example_pddl_files_ground_as_pyperplan_does() -> None:
+    pddl = Path(__file__).resolve().parents[2] / "examples" / "pddl"
+    blocks = (pddl / "blocksworld_domain.pddl").read_text()
+    tower = (pddl / "blocksworld_tower4.pddl").read_text()
+    assert len(check_against_pyperplan(blocks, tower).task.op_names) > 0
+    assert check_against_pyperplan(blocks, tower).cached
+    shelf = (pddl / "kitchen_shelf.pddl").read_text()
+    check_against_pyperplan((pddl / "cube_world_untyped.pddl").read_text(), shelf)
 
 
 def test_different_static_facts_never_reuse_operators() -> None:
