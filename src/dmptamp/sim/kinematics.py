@@ -115,28 +115,46 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     ut = u6 + ax * c5 * c234 - ay * s234 + tz * zu
     wt = w6 + ax * c5 * s234 + ay * c234 + tz * zw
     tt = t6 + ax * s5 + tz * zt
-    d4s = np.full_like(u2, d4)
-    U = np.stack([u2, u3, u3, u5, u6, ut], axis=1)  # origins 2..6 (4 above 3 along t) and TCP
-    W = np.stack([w2, w3, w3, w5, w6, wt], axis=1)
-    T = np.stack([np.zeros_like(u2), np.zeros_like(u2), d4s, d4s, t6, tt], axis=1)
+    # Squared distances of the points (origins 2, 3, 4 = 3 + d4 t, 5, 6 and the TCP) from each
+    # axis, as elementwise maxima over (n,) vectors; a point nearer every axis than another
+    # point is left out (origin 3 for joint 1, origin 4 for joints 2 to 4: same u, w as 3).
+    mx = np.maximum
+    r_sq = np.empty((6, len(q)))
+    d4_sq = d4 * d4
+    # joint 1: the world z axis through origin 1 (distance² u² + t²)
+    r_sq[0] = mx(
+        mx(u2 * u2, u3 * u3 + d4_sq), mx(u5 * u5 + d4_sq, mx(u6 * u6 + t6 * t6, ut * ut + tt * tt))
+    )
+    # joint 2: along z1 through origin 1 (u² + w²)
+    r_sq[1] = mx(
+        mx(u2 * u2 + w2 * w2, u3 * u3 + w3 * w3),
+        mx(u5 * u5 + w5 * w5, mx(u6 * u6 + w6 * w6, ut * ut + wt * wt)),
+    )
+
+    def sq_planar(au: Any, aw: Any, bu: Any, bw: Any) -> Any:
+        du, dw = bu - au, bw - aw
+        return du * du + dw * dw
+
+    r_sq[2] = mx(  # joint 3: along z1 through origin 2
+        mx(sq_planar(u2, w2, u3, w3), sq_planar(u2, w2, u5, w5)),
+        mx(sq_planar(u2, w2, u6, w6), sq_planar(u2, w2, ut, wt)),
+    )
+    r_sq[3] = mx(  # joint 4: along z1 through origin 3
+        sq_planar(u3, w3, u5, w5), mx(sq_planar(u3, w3, u6, w6), sq_planar(u3, w3, ut, wt))
+    )
 
     def sq_to_axis(du: Any, dw: Any, dt: Any, au: Any, aw: Any, at: Any) -> Any:
         along = du * au + dw * aw + dt * at
         return du * du + dw * dw + dt * dt - along * along
 
-    r_sq = np.empty((len(q), 6))
-    r_sq[:, 0] = (U * U + T * T).max(axis=1)  # joint 1: the world z axis through origin 1
-    r_sq[:, 1] = (U * U + W * W).max(axis=1)  # joint 2: along z1 through origin 1
-    r_sq[:, 2] = ((U[:, 1:] - u2[:, None]) ** 2 + (W[:, 1:] - w2[:, None]) ** 2).max(axis=1)
-    r_sq[:, 3] = ((U[:, 3:] - u3[:, None]) ** 2 + (W[:, 3:] - w3[:, None]) ** 2).max(axis=1)
-    r_sq[:, 4] = np.maximum(  # joint 5: along z4 through origin 4 (origin 5 lies on it)
+    r_sq[4] = mx(  # joint 5: along z4 through origin 4 (origin 5 lies on it)
         sq_to_axis(u6 - u3, w6 - w3, t6 - d4, s234, -c234, 0.0),
         sq_to_axis(ut - u3, wt - w3, tt - d4, s234, -c234, 0.0),
     )
-    r_sq[:, 5] = sq_to_axis(ut - u5, wt - w5, tt - d4, zu, zw, zt)  # joint 6: along z5
-    r = np.sqrt(np.maximum(r_sq, 0.0)) + extent
-    lever = np.maximum(r[:-1], r[1:])
-    return (np.abs(np.diff(q, axis=0)) * lever).sum(axis=1)
+    r_sq[5] = sq_to_axis(ut - u5, wt - w5, tt - d4, zu, zw, zt)  # joint 6: along z5
+    r = np.sqrt(mx(r_sq, 0.0)) + extent  # (6, n)
+    lever = mx(r[:, :-1], r[:, 1:])
+    return (np.abs(np.diff(q, axis=0)) * lever.T).sum(axis=1)
 
 
 def ur5e_fk(qs: np.ndarray) -> np.ndarray:
@@ -240,7 +258,7 @@ def select_branch(
 ) -> tuple[np.ndarray | None, int | None, str]:
     """Pick one continuous solution branch along a path.
 
-    Every branch is unwrapped along the path (``np.unwrap``), shifted by whole turns to start
+    Every branch is unwrapped along the path (as ``np.unwrap``), shifted by whole turns to start
     nearest ``q_start`` and to fit the joint limits; the feasible branch whose first configuration
     is nearest ``q_start`` wins.
 
@@ -256,24 +274,35 @@ def select_branch(
         of the first waypoint that no branch could pass.
     """
     n, nb = qs_all.shape[:2]
-    un = np.unwrap(qs_all, axis=0)  # (n, b, 6)
-    turns = np.round((q_start[None, :] - un[0]) / (2 * np.pi))  # (8, 6)
-    un = un + 2 * np.pi * turns[None]
+    two_pi = 2 * np.pi
+    # Unwrap (as np.unwrap: each step by the whole turns that bring it into [-π, π]) and shift
+    # by whole turns to start nearest q_start, in one sum of turns per waypoint.
+    dq = np.diff(qs_all, axis=0)  # (n - 1, b, 6)
+    wraps = np.rint(dq / two_pi)
+    turns = np.empty_like(qs_all)
+    turns[0] = np.rint((q_start[None, :] - qs_all[0]) / two_pi)
+    np.subtract(turns[0], np.cumsum(wraps, axis=0), out=turns[1:])
+    un = qs_all + two_pi * turns
     lo, hi = limits[:, 0], limits[:, 1]
-    # Shift a joint by one turn if that brings the whole branch inside its limits.
-    for shift in (2 * np.pi, -2 * np.pi):
-        out = ((un < lo) | (un > hi)).any(axis=0)  # (8, 6)
-        cand = un + shift
-        cand_in = ((cand >= lo) & (cand <= hi)).all(axis=0)
-        fix = out & cand_in
-        un = np.where(fix[None], cand, un)
-    within = (un >= lo) & (un <= hi)  # (n, 8, 6)
-    steps = np.zeros((n, nb))
-    if n > 1:
-        steps[1:] = np.abs(np.diff(un, axis=0)).max(axis=-1)
-    good = ok & within.all(axis=-1) & (steps <= max_step)  # (n, b)
-    full = good.all(axis=0)
+    # Shift a joint by one turn if that brings the whole branch inside its limits (decided on
+    # each joint's range along the path: adding a constant keeps the order of floats).
+    mn, mx = un.min(axis=0), un.max(axis=0)  # (b, 6)
+    out = (mn < lo) | (mx > hi)
+    if out.any():
+        for shift in (two_pi, -two_pi):
+            fix = out & (mn + shift >= lo) & (mx + shift <= hi)
+            if fix.any():
+                un = un + np.where(fix, shift, 0.0)[None]
+                mn, mx = un.min(axis=0), un.max(axis=0)
+                out = (mn < lo) | (mx > hi)
+    # steps between waypoints: the unwrapped differences (the shifts are constant per joint)
+    small = np.abs(dq - two_pi * wraps) <= max_step  # (n - 1, b, 6)
+    full = ok.all(axis=0) & ~out.any(axis=-1) & small.all(axis=(0, 2))
     if not full.any():
+        within = ((un >= lo) & (un <= hi)).all(axis=-1)  # (n, b)
+        step_ok = np.ones((n, nb), dtype=bool)
+        step_ok[1:] = small.all(axis=-1)
+        good = ok & within & step_ok
         # The failing waypoint is the furthest that any branch reaches.
         i_failed = int(np.argmax(~good, axis=0).max())
         return None, i_failed, f"no continuous IK branch beyond waypoint {i_failed}"
