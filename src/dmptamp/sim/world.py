@@ -335,6 +335,7 @@ class World:
         self._active_radius = np.zeros(0)
         self._active_half = np.zeros(0)
         self._active_rbound = np.zeros(0)
+        self._active_cache: dict[bool, tuple[np.ndarray, ...]] = {}
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)
@@ -636,15 +637,20 @@ class World:
         if held is not None:
             m.geom_conaffinity[self._cube_geom[held]] = 0
         self._proxy_cube = held
-        robot = self._check_robot.copy()
-        robot[self._proxy] = held is not None
-        self._active_robot = np.flatnonzero(robot)
-        types = m.geom_type[self._active_robot]
-        self._active_axial = (types == mujoco.mjtGeom.mjGEOM_CAPSULE) | (
-            types == mujoco.mjtGeom.mjGEOM_CYLINDER
-        )
-        self._active_radius = m.geom_size[self._active_robot, 0]
-        self._active_half = m.geom_size[self._active_robot, 1]
+        # the active robot geoms and their shape data depend only on whether a cube is held
+        # (the proxy is a box: its size, which changes, never enters the axial terms)
+        cached = self._active_cache.get(held is not None)
+        if cached is None:
+            robot = self._check_robot.copy()
+            robot[self._proxy] = held is not None
+            active = np.flatnonzero(robot)
+            types = m.geom_type[active]
+            axial = (types == mujoco.mjtGeom.mjGEOM_CAPSULE) | (
+                types == mujoco.mjtGeom.mjGEOM_CYLINDER
+            )
+            cached = (active, axial, m.geom_size[active, 0].copy(), m.geom_size[active, 1].copy())
+            self._active_cache[held is not None] = cached
+        self._active_robot, self._active_axial, self._active_radius, self._active_half = cached
         if held is None:
             m.geom_contype[self._proxy] = 0
             self._active_rbound = m.geom_rbound[self._active_robot].copy()
