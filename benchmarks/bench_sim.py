@@ -31,6 +31,51 @@ def median_ms(fn: Callable[[], object], repeat: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
+def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, int, float, int]:
+    """Configurations of ``qs`` where mj_geomDistance finds a robot/environment pair (not an
+    allowed one) nearer, by > 0.1 mm within the look-ahead, than the checker's contacts report,
+    the worst excess [m], and how many of them hide a pair within the safety margin."""
+    import mujoco
+
+    world.validate(qs, **kwargs)  # sets up the checker (proxy, contact bits) for this path
+    m, d = world._check_model, world._check_data
+    robot = [int(g) for g in world._active_robot]
+    env = [g for g in world._env_set if m.geom_conaffinity[g]]
+    # the contacts a movement may make (pick target, held cube on the table) are left out
+    allowed = {frozenset((world._proxy, world._table))}
+    target = kwargs.get("pick_target")
+    if target is not None:
+        allowed |= {frozenset((r, world._cube_geom[target])) for r in robot}
+    n_bad, worst, n_hidden = 0, 0.0, 0
+    margin = world.settings.sweep_margin
+    for q in qs[::4]:
+        d.qpos[world._arm_qpos] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        seen: dict[frozenset[int], float] = {}
+        con = d.contact
+        for a, b, x in zip(
+            con.geom1[: d.ncon], con.geom2[: d.ncon], con.dist[: d.ncon], strict=True
+        ):
+            key = frozenset((int(a), int(b)))
+            seen[key] = min(seen.get(key, 1.0), float(x))
+        excess, hidden = 0.0, False
+        for r in robot:
+            for e in env:
+                if frozenset((r, e)) in allowed:
+                    continue
+                true = mujoco.mj_geomDistance(m, d, r, e, 0.05, None)
+                if true < 0.05 - 1e-6:
+                    got = seen.get(frozenset((r, e)), 0.05)
+                    excess = max(excess, got - true)
+                    hidden = hidden or (true < margin <= got - 1e-4)
+        if excess > 1e-4:
+            n_bad += 1
+            worst = max(worst, excess)
+            n_hidden += hidden
+    return len(qs[::4]), n_bad, worst, n_hidden
+
+
 def main() -> None:
     t0 = time.perf_counter()
     World(SceneConfig())
@@ -90,6 +135,19 @@ def main() -> None:
     observe_ms = median_ms(world.observe, 200)
     valid_us = 1000 * median_ms(lambda: world.is_valid(place.qs[100]), 500)
     print(f"observe (poses + symbolic state): {observe_ms:.2f} ms; is_valid: {valid_us:.0f} us")
+
+    # Audit of the clearance the validation trusts: MuJoCo's contacts (within the 5 cm
+    # look-ahead) against mj_geomDistance for every robot/environment geom pair.
+    for label, qs, kwargs in (
+        ("pick", pick.qs, {"pick_target": "cube3"}),
+        ("place", place.qs, {"place_cell": (2, 2)}),
+    ):
+        n_cfg, n_bad, worst, n_hidden = audit_clearance(world, qs, kwargs)
+        print(
+            f"clearance audit, {label}: {n_bad}/{n_cfg} configurations have a pair nearer than "
+            f"the contacts report (worst {1000 * worst:.1f} mm; {n_hidden} hide a pair within "
+            "the safety margin)"
+        )
 
     # mink (differential IK) on the same pick path, for the choice of the default solver
     mink_world = World(SceneConfig(), SimSettings(ik_solver="mink"))
