@@ -87,3 +87,47 @@ def test_branch_of_names_the_branch_that_solves_to_the_configuration() -> None:
         assert ok[0, 0]
         diff = (qs[0, 0] - q + np.pi) % (2 * np.pi) - np.pi
         np.testing.assert_allclose(diff, 0.0, atol=1e-8)
+
+
+def _reference_select(
+    qs_all: np.ndarray, ok: np.ndarray, q_start: np.ndarray, limits: np.ndarray, max_step: float
+) -> tuple[np.ndarray | None, int | None]:
+    """select_branch's rule written plainly: np.unwrap, whole-turn shifts, per-waypoint tests."""
+    un = np.unwrap(qs_all, axis=0)
+    un = un + 2 * np.pi * np.round((q_start - un[0]) / (2 * np.pi))[None]
+    lo, hi = limits[:, 0], limits[:, 1]
+    for shift in (2 * np.pi, -2 * np.pi):
+        out = ((un < lo) | (un > hi)).any(axis=0)
+        fix = out & ((un + shift >= lo) & (un + shift <= hi)).all(axis=0)
+        un = np.where(fix[None], un + shift, un)
+    steps = np.zeros(ok.shape)
+    steps[1:] = np.abs(np.diff(un, axis=0)).max(axis=-1)
+    good = ok & ((un >= lo) & (un <= hi)).all(axis=-1) & (steps <= max_step)
+    full = good.all(axis=0)
+    if not full.any():
+        return None, int(np.argmax(~good, axis=0).max())
+    dist = np.where(full, np.linalg.norm(un[0] - q_start, axis=-1), np.inf)
+    return un[:, int(np.argmin(dist))], None
+
+
+def test_branch_selection_equals_the_plain_unwrap_rule() -> None:
+    rng = np.random.default_rng(4)
+    # limits off ±π and ±2π: IK angles can sit exactly on π, where rounding decides a shift
+    limits = np.array([[-6.1, 6.1]] * 2 + [[-3.05, 3.05]] + [[-6.1, 6.1]] * 3)
+    n_fail = 0
+    for trial in range(300):
+        n = int(rng.integers(1, 40))
+        q0 = rng.uniform(-5.0, 5.0, 6)
+        walk = q0 + np.cumsum(rng.normal(0.0, [0.05, 0.3, 1.0][trial % 3], (n, 6)), axis=0)
+        qs_all, ok = ur5e_ik_all(ur5e_fk(walk))
+        lim = limits if trial % 2 else 0.6 * limits
+        got, i_failed, _ = select_branch(qs_all, ok, q0, lim, 0.5)
+        want, want_failed = _reference_select(qs_all, ok, q0, lim, 0.5)
+        assert (got is None) == (want is None), trial
+        if want is None:
+            n_fail += 1
+            assert i_failed == want_failed, trial
+        else:
+            assert got is not None
+            np.testing.assert_allclose(got, want, atol=1e-9)
+    assert 0 < n_fail < 300  # both outcomes are exercised
