@@ -96,14 +96,15 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     q = np.asarray(qs, dtype=float)
     a2, a3 = UR5E_A[1], UR5E_A[2]
     d4, d5, d6 = UR5E_D[3], UR5E_D[4], UR5E_D[5]
-    c, s = np.cos(q), np.sin(q)
+    q156 = q[:, [1, 4, 5]].T  # the joints whose own angle enters (2, 5, 6), as rows
+    c, s = np.cos(q156), np.sin(q156)
     th23 = q[:, 1] + q[:, 2]
     th234 = th23 + q[:, 3]
     c23, s23 = np.cos(th23), np.sin(th23)
     c234, s234 = np.cos(th234), np.sin(th234)
-    c5, s5, c6, s6 = c[:, 4], s[:, 4], c[:, 5], s[:, 5]
+    c5, s5, c6, s6 = c[1], s[1], c[2], s[2]
     # origins 2 and 3 (in the plane t = 0), 4 = 3 + d4 z1, 5 = 4 + d5 z4 with z4 = (s234, -c234, 0)
-    u2, w2 = a2 * c[:, 1], a2 * s[:, 1]
+    u2, w2 = a2 * c[0], a2 * s[0]
     u3, w3 = u2 + a3 * c23, w2 + a3 * s23
     u5, w5 = u3 + d5 * s234, w3 - d5 * c234
     zu, zw, zt = -s5 * c234, -s5 * s234, c5  # z5 = -s5 x4 + c5 z1
