@@ -161,6 +161,17 @@ class FFHeuristic:
         return float(len(plan)), [o for o in plan if o in app], applicable
 
 
+def _extract_plan(
+    parents: dict[int, tuple[int, int]], state: int, op_names: tuple[str, ...]
+) -> tuple[str, ...]:
+    """Operator names from the root to ``state``, following ``parents`` (op -1 marks the root)."""
+    ops: list[str] = []
+    while parents[state][1] >= 0:
+        state, op = parents[state]
+        ops.append(op_names[op])
+    return tuple(reversed(ops))
+
+
 def lazy_gbfs_ff(task: StripsTask, deadline: float | None = None) -> SearchResult:
     """Lazy GBFS with hFF and preferred operators on ``task``; see the module docstring.
 
@@ -189,15 +200,9 @@ def lazy_gbfs_ff(task: StripsTask, deadline: float | None = None) -> SearchResul
                 continue
             parents[state] = (pstate, op)
         if state & goal == goal:
-            ops: list[str] = []
-            s = state
-            while parents[s][1] >= 0:
-                ps, o = parents[s]
-                ops.append(task.op_names[o])
-                s = ps
-            ops.reverse()
+            ops = _extract_plan(parents, state, task.op_names)
             return SearchResult(
-                SearchOutcome.SOLVED, tuple(ops), expanded, evaluated, time.perf_counter() - t0
+                SearchOutcome.SOLVED, ops, expanded, evaluated, time.perf_counter() - t0
             )
         h, preferred, applicable = h_ff(state)
         evaluated += 1
@@ -334,15 +339,9 @@ def astar_lmcut(task: StripsTask, deadline: float | None = None) -> SearchResult
                 heapq.heappush(heap, (g + h, -g, n_unmet, next(counter), g, state, h))
                 continue
         if state & goal == goal:
-            ops: list[str] = []
-            s = state
-            while parent[s][1] >= 0:
-                ps, o = parent[s]
-                ops.append(task.op_names[o])
-                s = ps
-            ops.reverse()
+            ops = _extract_plan(parent, state, task.op_names)
             return SearchResult(
-                SearchOutcome.SOLVED, tuple(ops), expanded, evaluated, time.perf_counter() - t0
+                SearchOutcome.SOLVED, ops, expanded, evaluated, time.perf_counter() - t0
             )
         expanded += 1
         if deadline is not None and expanded % 16 == 0 and time.perf_counter() > deadline:
