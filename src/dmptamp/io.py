@@ -131,11 +131,6 @@ def sha256_bytes(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def sha256_file(path: str | os.PathLike[str]) -> str:
-    """Hex SHA-256 of a file's contents."""
-    return sha256_bytes(Path(path).read_bytes())
-
-
 @contextlib.contextmanager
 def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Stage the files of a directory and swap them into ``path`` only on success.

@@ -123,7 +123,6 @@ class ShapePolicy:
         metric = self.dmp.exploration_scales() ** 2
         direction = metric * end / float(end @ (metric * end))
         proj = np.eye(nb) - np.outer(direction, end)
-        self._proj = proj
         self._shift_x = direction * (length - lm.b_y[-1] * length)
         gt = lm.g_y.T  # (n_basis, n_steps)
         self._proj_gt = np.ascontiguousarray(proj.T @ gt)  # θ ↦ trajectory after the closure

@@ -343,7 +343,6 @@ class World:
         self._base2world[:3, 3] = [0.0, 0.0, self.config.table_height]
         self._flange2tcp = np.linalg.inv(self._site_pose(self._flange)) @ self._site_pose(self._tcp)
         self._world2base = np.linalg.inv(self._base2world)
-        self._tcp2flange = np.linalg.inv(self._flange2tcp)
 
         self._cell_centres = np.array([self.config.cell_centre(c) for c in self.config.cells])
         self._build_checker()
