@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 # UR5e DH parameters as the Menagerie MJCF encodes them (body offsets of ur5e.xml) [m].
@@ -93,69 +94,153 @@ def sweep_bounds(qs: np.ndarray, flange2tcp: np.ndarray, extent: float) -> np.nd
     Returns:
         Bounds, shape (n - 1,) [m].
     """
-    q = np.asarray(qs, dtype=float)
+    return path_sweep_bounds(qs, flange2tcp, extent, None)[0]
+
+
+def path_sweep_bounds(
+    qs: np.ndarray,
+    flange2tcp: np.ndarray,
+    extent: float,
+    flange_body: tuple[float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Per-step motion bounds for the whole robot and for the bodies rigid with the flange.
+
+    The first array is :func:`sweep_bounds`. The second (with ``flange_body``) bounds the speed
+    of every point rigidly attached to the flange (the last wrist link, the gripper with its
+    fingers held still, a held cube) along the joint-space segment between two waypoints, from
+    the rigid-body velocity v_tcp + ω × r (r: the point minus the TCP, ‖r‖ <= e, and at most ρ
+    from the flange axis z5 through the TCP):
+
+    * ω = Δq1 z0 + (Δq2 + Δq3 + Δq4) z1 + Δq5 z4 + Δq6 z5 (the axes of joints 2 to 4 are
+      parallel), so ‖ω × r‖ <= |ω·z5| ρ + ‖ω_⊥‖ e. At a waypoint ω·z5 = Δq1 (z0·z5) +
+      (Δq2 + Δq3 + Δq4)(z1·z5) + Δq6 (z4 ⟂ z5) and ‖ω_⊥‖ <= |Δq1| sin∠(z0, z5) +
+      |Δq2 + Δq3 + Δq4| sin∠(z1, z5) + |Δq5|. Inside the segment the axes turn by at most
+      L = Σ|Δq_j| per unit of the segment, so each term is the larger of its values at the two
+      ends plus L² (half a segment at rate <= 2 L²). For a top-down gripper ω_⊥ vanishes at the
+      waypoints and ω·z5 is the yaw rate: the part far above the TCP then costs only ρ.
+    * ‖v_tcp(u)‖ <= ‖t(1) − t(0)‖ + ½ sup‖t''‖. With ∂t/∂q_k = z_k × (t − o_k), the Jacobi
+      identity gives ∂²t/∂q_j∂q_k = z_j × (z_k × (t − o_k)) for j <= k, so its norm is at most
+      r_max(j,k), the TCP's distance from that axis: sup‖t''‖ <= Σ_jk |Δq_j Δq_k| r_max(j,k), each
+      r taken at the nearer end plus the step's whole-robot bound (neither the TCP nor the axis
+      moves further).
+
+    The TCP positions t are exact at the waypoints (forward kinematics). Near the goal of a
+    pick or a place, where the gripper is the part close to the table and the cubes, the bound
+    is several times tighter than the joint-by-joint one.
+
+    Args:
+        qs: Joint trajectory, shape (n, 6) [rad].
+        flange2tcp: The TCP in the flange frame, shape (4, 4).
+        extent: As :func:`sweep_bounds`.
+        flange_body: ``(ρ, e)`` of the flange-rigid points [m], or None.
+
+    Returns:
+        ``(whole, flange)``, each of shape (n - 1,) [m]; ``flange`` is None without
+        ``flange_body``.
+    """
+    q = np.ascontiguousarray(qs, dtype=float)
+    t = np.ascontiguousarray(flange2tcp[:3, 3], dtype=float)
+    radius, reach_r = flange_body if flange_body is not None else (0.0, 0.0)
+    whole, flange = _sweep_kernel(q, t, float(extent), radius, reach_r)
+    return whole, (flange if flange_body is not None else None)
+
+
+@numba.njit(cache=True)
+def _sweep_kernel(
+    q: np.ndarray, t: np.ndarray, extent: float, radius: float, reach_r: float
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled (tests call it through numba)
+    """:func:`path_sweep_bounds` as loops (numba): per waypoint the frame origins and the TCP in
+    frame 1's axes, then per step the two bounds."""
     a2, a3 = UR5E_A[1], UR5E_A[2]
     d4, d5, d6 = UR5E_D[3], UR5E_D[4], UR5E_D[5]
-    q156 = q[:, [1, 4, 5]].T  # the joints whose own angle enters (2, 5, 6), as rows
-    c, s = np.cos(q156), np.sin(q156)
-    th23 = q[:, 1] + q[:, 2]
-    th234 = th23 + q[:, 3]
-    c23, s23 = np.cos(th23), np.sin(th23)
-    c234, s234 = np.cos(th234), np.sin(th234)
-    c5, s5, c6, s6 = c[1], s[1], c[2], s[2]
-    # origins 2 and 3 (in the plane t = 0), 4 = 3 + d4 z1, 5 = 4 + d5 z4 with z4 = (s234, -c234, 0)
-    u2, w2 = a2 * c[0], a2 * s[0]
-    u3, w3 = u2 + a3 * c23, w2 + a3 * s23
-    u5, w5 = u3 + d5 * s234, w3 - d5 * c234
-    zu, zw, zt = -s5 * c234, -s5 * s234, c5  # z5 = -s5 x4 + c5 z1
-    u6, w6, t6 = u5 + d6 * zu, w5 + d6 * zw, d4 + d6 * zt
-    # TCP = o6 + tx x6 + ty y6 + tz z5 with x6 = c6 x5 + s6 y5, y6 = -s6 x5 + c6 y5,
-    # x5 = c5 x4 + s5 z1, y5 = -z4
-    tx, ty, tz = flange2tcp[:3, 3]
-    ax, ay = tx * c6 - ty * s6, tx * s6 + ty * c6  # TCP - o6 = ax x5 + ay y5 + tz z5
-    ut = u6 + ax * c5 * c234 - ay * s234 + tz * zu
-    wt = w6 + ax * c5 * s234 + ay * c234 + tz * zw
-    tt = t6 + ax * s5 + tz * zt
-    # Squared distances of the points (origins 2, 3, 4 = 3 + d4 t, 5, 6 and the TCP) from each
-    # axis, as elementwise maxima over (n,) vectors; a point nearer every axis than another
-    # point is left out (origin 3 for joint 1, origin 4 for joints 2 to 4: same u, w as 3).
-    mx = np.maximum
-    r_sq = np.empty((6, len(q)))
-    d4_sq = d4 * d4
-    # joint 1: the world z axis through origin 1 (distance² u² + t²)
-    r_sq[0] = mx(
-        mx(u2 * u2, u3 * u3 + d4_sq), mx(u5 * u5 + d4_sq, mx(u6 * u6 + t6 * t6, ut * ut + tt * tt))
-    )
-    # joint 2: along z1 through origin 1 (u² + w²)
-    r_sq[1] = mx(
-        mx(u2 * u2 + w2 * w2, u3 * u3 + w3 * w3),
-        mx(u5 * u5 + w5 * w5, mx(u6 * u6 + w6 * w6, ut * ut + wt * wt)),
-    )
-
-    def sq_planar(au: Any, aw: Any, bu: Any, bw: Any) -> Any:
-        du, dw = bu - au, bw - aw
-        return du * du + dw * dw
-
-    r_sq[2] = mx(  # joint 3: along z1 through origin 2
-        mx(sq_planar(u2, w2, u3, w3), sq_planar(u2, w2, u5, w5)),
-        mx(sq_planar(u2, w2, u6, w6), sq_planar(u2, w2, ut, wt)),
-    )
-    r_sq[3] = mx(  # joint 4: along z1 through origin 3
-        sq_planar(u3, w3, u5, w5), mx(sq_planar(u3, w3, u6, w6), sq_planar(u3, w3, ut, wt))
-    )
-
-    def sq_to_axis(du: Any, dw: Any, dt: Any, au: Any, aw: Any, at: Any) -> Any:
-        along = du * au + dw * aw + dt * at
-        return du * du + dw * dw + dt * dt - along * along
-
-    r_sq[4] = mx(  # joint 5: along z4 through origin 4 (origin 5 lies on it)
-        sq_to_axis(u6 - u3, w6 - w3, t6 - d4, s234, -c234, 0.0),
-        sq_to_axis(ut - u3, wt - w3, tt - d4, s234, -c234, 0.0),
-    )
-    r_sq[5] = sq_to_axis(ut - u5, wt - w5, tt - d4, zu, zw, zt)  # joint 6: along z5
-    r = np.sqrt(mx(r_sq, 0.0)) + extent  # (6, n)
-    lever = mx(r[:, :-1], r[:, 1:])
-    return (np.abs(np.diff(q, axis=0)) * lever.T).sum(axis=1)
+    tx, ty, tz = t[0], t[1], t[2]
+    n = q.shape[0]
+    lever = np.empty((n, 6))  # distance of the distal chain from each joint's axis + extent
+    tip_lever = np.empty((n, 6))  # distance of the TCP from each joint's axis
+    tcp = np.empty((n, 3))  # the TCP in the base frame, less the constant d1 of origin 1
+    zw_ = np.empty(n)  # z0·z5
+    zt_ = np.empty(n)  # z1·z5
+    for i in range(n):
+        c2, s2 = math.cos(q[i, 1]), math.sin(q[i, 1])
+        c5, s5 = math.cos(q[i, 4]), math.sin(q[i, 4])
+        c6, s6 = math.cos(q[i, 5]), math.sin(q[i, 5])
+        th23 = q[i, 1] + q[i, 2]
+        th234 = th23 + q[i, 3]
+        c23, s23 = math.cos(th23), math.sin(th23)
+        c234, s234 = math.cos(th234), math.sin(th234)
+        # origins 2, 3 (t = 0), 4 = 3 + d4 z1, 5 = 4 + d5 z4 with z4 = (s234, -c234, 0)
+        u2, w2 = a2 * c2, a2 * s2
+        u3, w3 = u2 + a3 * c23, w2 + a3 * s23
+        u5, w5 = u3 + d5 * s234, w3 - d5 * c234
+        zu, zw, zt = -s5 * c234, -s5 * s234, c5  # z5 = -s5 x4 + c5 z1
+        u6, w6, t6 = u5 + d6 * zu, w5 + d6 * zw, d4 + d6 * zt
+        # TCP = o6 + tx x6 + ty y6 + tz z5 (x6 = c6 x5 + s6 y5, y6 = -s6 x5 + c6 y5,
+        # x5 = c5 x4 + s5 z1, y5 = -z4)
+        ax, ay = tx * c6 - ty * s6, tx * s6 + ty * c6
+        ut = u6 + ax * c5 * c234 - ay * s234 + tz * zu
+        wt = w6 + ax * c5 * s234 + ay * c234 + tz * zw
+        tt = t6 + ax * s5 + tz * zt
+        # squared distances of the TCP and of origins 2..6 from each axis (a point nearer every
+        # axis than another point is left out: origin 3 for joint 1, origin 4 for joints 2-4)
+        du, dw, dt = ut - u3, wt - w3, tt - d4  # TCP - origin 4, along z4 = (s234, -c234, 0)
+        al = du * s234 - dw * c234
+        t5 = du * du + dw * dw + dt * dt - al * al
+        du, dw, dt = ut - u5, wt - w5, tt - d4  # TCP - origin 5, along z5
+        al = du * zu + dw * zw + dt * zt
+        t6_ = du * du + dw * dw + dt * dt - al * al
+        tip = (ut * ut + tt * tt, ut * ut + wt * wt, (ut - u2) ** 2 + (wt - w2) ** 2,
+               (ut - u3) ** 2 + (wt - w3) ** 2, t5, t6_)  # fmt: skip
+        r1 = max(u2 * u2, u3 * u3 + d4 * d4, u5 * u5 + d4 * d4, u6 * u6 + t6 * t6, tip[0])
+        r2 = max(u2 * u2 + w2 * w2, u3 * u3 + w3 * w3, u5 * u5 + w5 * w5, u6 * u6 + w6 * w6,
+                 tip[1])  # fmt: skip
+        r3 = max((u3 - u2) ** 2 + (w3 - w2) ** 2, (u5 - u2) ** 2 + (w5 - w2) ** 2,
+                 (u6 - u2) ** 2 + (w6 - w2) ** 2, tip[2])  # fmt: skip
+        r4 = max((u5 - u3) ** 2 + (w5 - w3) ** 2, (u6 - u3) ** 2 + (w6 - w3) ** 2, tip[3])
+        # joint 5: along z4 through origin 4 = (u3, w3, d4)
+        du, dw, dt = u6 - u3, w6 - w3, t6 - d4
+        al = du * s234 - dw * c234
+        r5 = max(du * du + dw * dw + dt * dt - al * al, t5)
+        for j, r_sq in enumerate((r1, r2, r3, r4, r5, t6_)):
+            lever[i, j] = math.sqrt(max(r_sq, 0.0)) + extent
+            tip_lever[i, j] = math.sqrt(max(tip[j], 0.0))
+        c1, s1 = math.cos(q[i, 0]), math.sin(q[i, 0])  # x1 = (c1, s1, 0), z1 = (s1, -c1, 0)
+        tcp[i, 0] = ut * c1 + tt * s1
+        tcp[i, 1] = ut * s1 - tt * c1
+        tcp[i, 2] = wt
+        zw_[i], zt_[i] = zw, zt
+    whole = np.empty(n - 1)
+    flange = np.empty(n - 1)
+    for i in range(n - 1):
+        total, l1 = 0.0, 0.0
+        for j in range(6):
+            adq = abs(q[i + 1, j] - q[i, j])
+            total += adq * max(lever[i, j], lever[i + 1, j])
+            l1 += adq
+        whole[i] = total
+        dq1, dq5, dq6 = q[i + 1, 0] - q[i, 0], q[i + 1, 4] - q[i, 4], q[i + 1, 5] - q[i, 5]
+        s234 = (q[i + 1, 1] - q[i, 1]) + (q[i + 1, 2] - q[i, 2]) + (q[i + 1, 3] - q[i, 3])
+        along, across = 0.0, 0.0
+        for k in (i, i + 1):
+            along = max(along, abs(dq1 * zw_[k] + s234 * zt_[k] + dq6))
+            sin0 = math.sqrt(max(1.0 - zw_[k] * zw_[k], 0.0))
+            sin1 = math.sqrt(max(1.0 - zt_[k] * zt_[k], 0.0))
+            across = max(across, abs(dq1) * sin0 + abs(s234) * sin1 + abs(dq5))
+        chord = math.sqrt(
+            (tcp[i + 1, 0] - tcp[i, 0]) ** 2
+            + (tcp[i + 1, 1] - tcp[i, 1]) ** 2
+            + (tcp[i + 1, 2] - tcp[i, 2]) ** 2
+        )
+        # sup |t''| <= Σ_jk |Δq_j Δq_k| r_max(j,k), r_k the TCP's distance from axis k, which
+        # changes by at most the step's whole bound from the nearer end
+        curve, before = 0.0, 0.0
+        for k in range(6):
+            adq = abs(q[i + 1, k] - q[i, k])
+            r_k = max(tip_lever[i, k], tip_lever[i + 1, k]) + total
+            curve += r_k * adq * (adq + 2.0 * before)
+            before += adq
+        l1_sq = l1 * l1
+        flange[i] = chord + 0.5 * curve + (along + l1_sq) * radius + (across + l1_sq) * reach_r
+    return whole, flange
 
 
 def ur5e_fk(qs: np.ndarray) -> np.ndarray:
@@ -187,66 +272,68 @@ def ur5e_ik_all(
         ``(qs, ok)``: joint angles of shape (n, b, 6) [rad] wrapped to [-π, π), and a boolean mask
         (n, b) of the branches that exist (target within reach, not at the wrist singularity).
     """
-    d4, d6 = UR5E_D[3], UR5E_D[5]
-    a2, a3 = UR5E_A[1], UR5E_A[2]
-    n = T06.shape[0]
-    R = T06[:, :3, :3]
-    p = T06[:, :3, 3]
     signs = BRANCH_SIGNS if branches is None else BRANCH_SIGNS[branches]
-    nb = len(signs)
-    s1 = signs[:, 0][None, :]
-    s5 = signs[:, 1][None, :]
-    s3 = signs[:, 2][None, :]
-    ok = np.ones((n, nb), dtype=bool)
+    T = np.ascontiguousarray(T06, dtype=float)
+    return _ik_kernel(T, np.ascontiguousarray(signs, dtype=float))
 
-    # θ1 from the wrist centre p05 (Hawkins eq. for the shoulder).
-    p05 = p - d6 * R[:, :, 2]
-    r05 = np.hypot(p05[:, 0], p05[:, 1])
-    ratio = d4 / np.maximum(r05, 1e-12)
-    ok &= (np.abs(ratio) <= 1.0)[:, None]
-    phi = np.arccos(np.clip(ratio, -1.0, 1.0))
-    psi = np.arctan2(p05[:, 1], p05[:, 0])
-    th1 = psi[:, None] + s1 * phi[:, None] + np.pi / 2
-    c1, sn1 = np.cos(th1), np.sin(th1)
 
-    # θ5 from the flange position projected on the shoulder's normal.
-    arg5 = (p[:, 0, None] * sn1 - p[:, 1, None] * c1 - d4) / d6
-    ok &= np.abs(arg5) <= 1.0
-    th5 = s5 * np.arccos(np.clip(arg5, -1.0, 1.0))
-    sn5 = np.sin(th5)
-    ok &= np.abs(sn5) > 1e-6
-    sn5_safe = np.where(np.abs(sn5) > 1e-6, sn5, 1e-6)
-
-    # θ6 from the base axes seen from the flange.
-    x0x, x0y = R[:, 0, 0, None], R[:, 0, 1, None]
-    y0x, y0y = R[:, 1, 0, None], R[:, 1, 1, None]
-    th6 = np.arctan2((-x0y * sn1 + y0y * c1) / sn5_safe, (x0x * sn1 - y0x * c1) / sn5_safe)
-
-    # Planar 3R problem for θ2, θ3, θ4, in frame 1: only T14's x-y translation and first
-    # column are needed, so they are formed from the flange axes (x6, y6, z6 = columns of R)
-    # instead of the products T01⁻¹ T06 (T45 T56)⁻¹. With α5 = -π/2, α6 = 0 and a5 = a6 = 0:
-    # x5 = c6 x6 - s6 y6, y5 = s6 x6 + c6 y6, z5 = z6; z4 = -y5, x4 = c5 x5 - s5 z5;
-    # o4 = o5 - d5 z4 = p05 + d5 y5. Frame 1 has x1 = (c1, s1, 0), y1 = world z, origin d1 up.
-    d1, d5 = UR5E_D[0], UR5E_D[4]
-    c6, sn6 = np.cos(th6), np.sin(th6)
-    cn5 = np.cos(th5)
-    x6, y6, z6 = R[:, :, 0, None], R[:, :, 1, None], R[:, :, 2, None]  # (n, 3, 1)
-    x5 = c6[:, None] * x6 - sn6[:, None] * y6  # (n, 3, b)
-    y5 = sn6[:, None] * x6 + c6[:, None] * y6
-    x4 = cn5[:, None] * x5 - sn5[:, None] * z6
-    o4 = p05[:, :, None] + d5 * y5
-    # The three parallel axes make a planar 2R arm in frame 1's x-y plane.
-    p14x = c1 * o4[:, 0] + sn1 * o4[:, 1]
-    p14y = o4[:, 2] - d1
-    r14_sq = p14x**2 + p14y**2
-    arg3 = (r14_sq - a2**2 - a3**2) / (2 * a2 * a3)
-    ok &= np.abs(arg3) <= 1.0
-    th3 = s3 * np.arccos(np.clip(arg3, -1.0, 1.0))
-    th2 = np.arctan2(p14y, p14x) - np.arctan2(a3 * np.sin(th3), a2 + a3 * np.cos(th3))
-    # T14's rotation is Rz(θ2 + θ3 + θ4) Rx(α4): its first column gives the sum of the three
-    th4 = np.arctan2(x4[:, 2], c1 * x4[:, 0] + sn1 * x4[:, 1]) - th2 - th3
-    qs = np.stack([th1, th2, th3, th4, th5, th6], axis=-1)
-    qs = (qs + np.pi) % (2 * np.pi) - np.pi  # wrap to [-π, π)
+@numba.njit(cache=True)
+def _ik_kernel(
+    T06: np.ndarray, signs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled (tests call it through numba)
+    """:func:`ur5e_ik_all` as loops (numba): per target and branch (signs s1, s5, s3)."""
+    d1, d4, d5, d6 = UR5E_D[0], UR5E_D[3], UR5E_D[4], UR5E_D[5]
+    a2, a3 = UR5E_A[1], UR5E_A[2]
+    n, nb = T06.shape[0], signs.shape[0]
+    qs = np.empty((n, nb, 6))
+    ok = np.ones((n, nb), dtype=np.bool_)
+    pi, two_pi = math.pi, 2.0 * math.pi
+    for i in range(n):
+        R = T06[i]
+        px, py, pz = R[0, 3], R[1, 3], R[2, 3]
+        # θ1 from the wrist centre p05 (Hawkins eq. for the shoulder)
+        p05x, p05y, p05z = px - d6 * R[0, 2], py - d6 * R[1, 2], pz - d6 * R[2, 2]
+        ratio = d4 / max(math.hypot(p05x, p05y), 1e-12)
+        reach_ok = abs(ratio) <= 1.0
+        phi = math.acos(min(max(ratio, -1.0), 1.0))
+        psi = math.atan2(p05y, p05x)
+        for k in range(nb):
+            s1, s5, s3 = signs[k, 0], signs[k, 1], signs[k, 2]
+            th1 = psi + s1 * phi + pi / 2
+            c1, sn1 = math.cos(th1), math.sin(th1)
+            # θ5 from the flange position projected on the shoulder's normal
+            arg5 = (px * sn1 - py * c1 - d4) / d6
+            good = reach_ok and abs(arg5) <= 1.0
+            th5 = s5 * math.acos(min(max(arg5, -1.0), 1.0))
+            sn5, cn5 = math.sin(th5), math.cos(th5)
+            good = good and abs(sn5) > 1e-6
+            sn5s = sn5 if abs(sn5) > 1e-6 else 1e-6
+            # θ6 from the base axes seen from the flange
+            th6 = math.atan2(
+                (-R[0, 1] * sn1 + R[1, 1] * c1) / sn5s, (R[0, 0] * sn1 - R[1, 0] * c1) / sn5s
+            )
+            c6, sn6 = math.cos(th6), math.sin(th6)
+            # planar 3R problem in frame 1 from the flange axes x6, y6, z6 (columns of R):
+            # x5 = c6 x6 - s6 y6, y5 = s6 x6 + c6 y6, x4 = c5 x5 - s5 z6, o4 = p05 + d5 y5
+            x5 = (c6 * R[0, 0] - sn6 * R[0, 1], c6 * R[1, 0] - sn6 * R[1, 1],
+                  c6 * R[2, 0] - sn6 * R[2, 1])  # fmt: skip
+            y5 = (sn6 * R[0, 0] + c6 * R[0, 1], sn6 * R[1, 0] + c6 * R[1, 1],
+                  sn6 * R[2, 0] + c6 * R[2, 1])  # fmt: skip
+            x4x = cn5 * x5[0] - sn5 * R[0, 2]
+            x4y = cn5 * x5[1] - sn5 * R[1, 2]
+            x4z = cn5 * x5[2] - sn5 * R[2, 2]
+            o4x, o4y, o4z = p05x + d5 * y5[0], p05y + d5 * y5[1], p05z + d5 * y5[2]
+            p14x = c1 * o4x + sn1 * o4y
+            p14y = o4z - d1
+            arg3 = (p14x * p14x + p14y * p14y - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+            good = good and abs(arg3) <= 1.0
+            th3 = s3 * math.acos(min(max(arg3, -1.0), 1.0))
+            th2 = math.atan2(p14y, p14x) - math.atan2(a3 * math.sin(th3), a2 + a3 * math.cos(th3))
+            # T14's rotation is Rz(θ2 + θ3 + θ4) Rx(α4): its first column gives the sum
+            th4 = math.atan2(x4z, c1 * x4x + sn1 * x4y) - th2 - th3
+            for j, th in enumerate((th1, th2, th3, th4, th5, th6)):
+                qs[i, k, j] = (th + pi) % two_pi - pi  # wrap to [-π, π)
+            ok[i, k] = good
     return qs, ok
 
 
