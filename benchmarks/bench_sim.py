@@ -31,49 +31,51 @@ def median_ms(fn: Callable[[], object], repeat: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
-def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, int, float, int]:
-    """Configurations of ``qs`` where mj_geomDistance finds a robot/environment pair (not an
-    allowed one) nearer, by > 0.1 mm within the look-ahead, than the checker's contacts report,
-    the worst excess [m], and how many of them hide a pair within the safety margin."""
+def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, int, float]:
+    """Configurations of ``qs`` where the checker reports more clearance than mj_geomDistance
+    finds between a robot geom and the table box or a cube box (pairs a movement may touch
+    left out), and the worst excess [m]. The boxes, not the checker's convex hulls and
+    half-space, are the reference here."""
     import mujoco
 
-    world.validate(qs, **kwargs)  # sets up the checker (proxy, contact bits) for this path
+    from dmptamp.sim.world import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE
+
+    world.validate(qs, **kwargs)  # sets up the checker (proxy, held cube) for this path
     m, d = world._check_model, world._check_data
-    robot = [int(g) for g in world._active_robot]
-    env = [g for g in world._env_set if m.geom_conaffinity[g]]
-    # the contacts a movement may make (pick target, held cube on the table) are left out
-    allowed = {frozenset((world._proxy, world._table))}
+    act = world._active
+    assert act is not None
+    robot = [int(g) for g in act.ids]
+    held = world._proxy_cube
+    cubes = [world._cube_geom[n] for n in world.cube_names if n != held]
     target = kwargs.get("pick_target")
-    if target is not None:
-        allowed |= {frozenset((r, world._cube_geom[target])) for r in robot}
-    n_bad, worst, n_hidden = 0, 0.0, 0
+    place_cell = kwargs.get("place_cell")
     margin = world.settings.sweep_margin
-    for q in qs[::4]:
-        d.qpos[world._arm_qpos] = q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        seen: dict[frozenset[int], float] = {}
-        con = d.contact
-        for a, b, x in zip(
-            con.geom1[: d.ncon], con.geom2[: d.ncon], con.dist[: d.ncon], strict=True
-        ):
-            key = frozenset((int(a), int(b)))
-            seen[key] = min(seen.get(key, 1.0), float(x))
-        excess, hidden = 0.0, False
-        for r in robot:
-            for e in env:
-                if frozenset((r, e)) in allowed:
-                    continue
-                true = mujoco.mj_geomDistance(m, d, r, e, 0.05, None)
-                if true < 0.05 - 1e-6:
-                    got = seen.get(frozenset((r, e)), 0.05)
-                    excess = max(excess, got - true)
-                    hidden = hidden or (true < margin <= got - 1e-4)
-        if excess > 1e-4:
+    n_bad, worst = 0, 0.0
+    for q in qs[::2]:
+        got = world._check_config(q, target, place_cell)
+        if got.hit is not None:
+            continue
+        true_f, true_a = LOOKAHEAD, ARM_LOOKAHEAD
+        for g in robot:
+            flange = bool(world._flange_geom[g])
+            for e in [world._table, *cubes]:
+                if e == world._table and g == world._proxy:
+                    continue  # the held cube may stand on the table
+                if e != world._table and target is not None and e == world._cube_geom[target]:
+                    if world._tip_offset(d, target) < PICK_ZONE:
+                        continue  # closing around the pick target
+                dist = mujoco.mj_geomDistance(m, d, g, e, 1.0, None)
+                if e == world._table and flange and dist < margin:
+                    continue  # the pads over the table while grasping (allowed to TOUCH)
+                if flange:
+                    true_f = min(true_f, dist)
+                else:
+                    true_a = min(true_a, dist)
+        excess = max(got.flange - true_f, got.arm - true_a, 0.0)
+        if excess > 1e-6:
             n_bad += 1
             worst = max(worst, excess)
-            n_hidden += hidden
-    return len(qs[::4]), n_bad, worst, n_hidden
+    return len(qs[::2]), n_bad, worst
 
 
 def main() -> None:
@@ -136,17 +138,16 @@ def main() -> None:
     valid_us = 1000 * median_ms(lambda: world.is_valid(place.qs[100]), 500)
     print(f"observe (poses + symbolic state): {observe_ms:.2f} ms; is_valid: {valid_us:.0f} us")
 
-    # Audit of the clearance the validation trusts: MuJoCo's contacts (within the 5 cm
-    # look-ahead) against mj_geomDistance for every robot/environment geom pair.
+    # Audit of the clearance the validation trusts, against mj_geomDistance for every
+    # robot/environment geom pair (the table and the cubes as the boxes they are).
     for label, qs, kwargs in (
         ("pick", pick.qs, {"pick_target": "cube3"}),
         ("place", place.qs, {"place_cell": (2, 2)}),
     ):
-        n_cfg, n_bad, worst, n_hidden = audit_clearance(world, qs, kwargs)
+        n_cfg, n_bad, worst = audit_clearance(world, qs, kwargs)
         print(
             f"clearance audit, {label}: {n_bad}/{n_cfg} configurations have a pair nearer than "
-            f"the contacts report (worst {1000 * worst:.1f} mm; {n_hidden} hide a pair within "
-            "the safety margin)"
+            f"the checker reports (worst {1000 * worst:.2f} mm)"
         )
 
     # mink (differential IK) on the same pick path, for the choice of the default solver

@@ -105,3 +105,70 @@ def test_contact_with_the_cube_just_released_is_allowed_only_near_it() -> None:
     ex = world.execute(pick.qs, 1.5, pick_target="cube2", released="cube1")
     assert ex.status is Status.SUCCESS, ex.message
     assert world.grasp().cube == "cube2"
+
+
+@pytest.mark.parametrize("held", [None, "cube2"])
+def test_checker_clearance_never_exceeds_the_exact_distance(world: World, held: str | None) -> None:
+    """At sampled configurations near the cubes the checker's clearance of each part (gripper and
+    held cube; arm links) is at most the exact distance (mj_geomDistance) to the table box and
+    the cube boxes, and it reports a hit whenever a pair is inside the margin."""
+    import mujoco
+
+    from dmptamp.sim.world import ARM_LOOKAHEAD, LOOKAHEAD
+
+    world._sync_checker()
+    world._set_proxy(held)
+    world._refresh_env()
+    world._lift_xy = None  # no zone where the held cube may touch the table
+    m, d = world._check_model, world._check_data
+    assert world._active is not None
+    robot = [int(g) for g in world._active.ids]
+    env = [world._table, *(world._cube_geom[n] for n in world.cube_names if n != held)]
+    obs = world.observe()
+    rng = np.random.default_rng(7)
+    margin = world.settings.sweep_margin
+    n_checked = n_hits = 0
+    for _ in range(120):
+        cube = obs.cubes[world.cube_names[rng.integers(len(world.cube_names))]]
+        tip = cube.pos + np.r_[rng.uniform(-0.09, 0.09, 2), rng.uniform(0.0, 0.16)]
+        ik = world.ik(tip[None], rng.uniform(-0.8, 0.8))
+        if ik.status is not Status.SUCCESS:
+            continue
+        got = world._check_config(ik.qs[0], None, None)
+        true_f, true_a, inside = LOOKAHEAD, ARM_LOOKAHEAD, False
+        for g in robot:
+            for e in env:
+                dist = mujoco.mj_geomDistance(m, d, g, e, 1.0, None)
+                inside |= dist < margin
+                if world._flange_geom[g]:
+                    true_f = min(true_f, dist)
+                else:
+                    true_a = min(true_a, dist)
+        n_checked += 1
+        if got.hit is not None:
+            n_hits += 1
+            assert inside
+            continue
+        assert not inside
+        assert got.flange <= true_f + 1e-9 and got.arm <= true_a + 1e-9
+    assert n_checked > 60 and 0 < n_hits < n_checked
+
+
+def test_pads_may_come_within_the_margin_of_the_table_only_while_placing(world: World) -> None:
+    # the arch-over-row place ends with the closed pads 3.9 mm above the table: allowed in the
+    # target cell; the same height elsewhere on the way is a collision
+    w = World()
+    obs = w.observe()
+    cube = obs.cubes["cube3"]
+    pick = w.ik(arch_path(obs.tip, cube.pos, 0.07), cube.yaw)
+    assert w.validate(pick.qs, pick_target="cube3").status is Status.SUCCESS
+    assert w.execute(pick.qs, 2.0, pick_target="cube3").status is Status.SUCCESS
+    assert w.grasp().cube == "cube3"
+    goal = np.r_[w.cell_centre((2, 2)), w.table_height + cube.height / 2]
+    place = w.ik(arch_path(w.tip_position(), goal, 0.12), w.tip_yaw())
+    assert place.status is Status.SUCCESS
+    assert w.validate(place.qs, place_cell=(2, 2)).status is Status.SUCCESS
+    # the wrong cell: the held cube and the pads reach the table outside any allowed zone
+    hit = w.validate(place.qs, place_cell=(0, 0))
+    assert hit.status is Status.COLLISION and hit.bodies is not None
+    assert hit.bodies[1] == "table" and hit.i_step is not None and hit.i_step > 150

@@ -19,15 +19,16 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
+import numba
 import numpy as np
 
 from dmptamp.errors import Registry, SceneError, SimError
 from dmptamp.sim import scene as S
 from dmptamp.sim.config import Cell, SceneConfig, SimSettings, footprint
-from dmptamp.sim.kinematics import sweep_bounds, ur5e_ik_all, ur5e_ik_path
+from dmptamp.sim.kinematics import path_sweep_bounds, ur5e_ik_all, ur5e_ik_path
 
 log = logging.getLogger(__name__)
 
@@ -185,6 +186,12 @@ def fold_yaw(yaw: float | np.ndarray) -> Any:
 _SQUARE = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 
 
+def _cum_at(cum: list[float], u: float) -> float:
+    """The piecewise-linear cumulative bound ``cum`` (cum[i] at waypoint i) at parameter u."""
+    i = min(int(u), len(cum) - 2)
+    return cum[i] + (u - i) * (cum[i + 1] - cum[i])
+
+
 def _rigid_inv(T: np.ndarray) -> np.ndarray:
     """Inverse of a rigid transform, shape (4, 4)."""
     out = np.eye(4)
@@ -254,6 +261,120 @@ def _compiled(config: SceneConfig, settings: SimSettings) -> tuple[mujoco.MjMode
     the robot's meshes takes most of a second; copying a model takes about a millisecond)."""
     model = S.build_spec(config, settings).compile()
     return model, S.checker_model(model)
+
+
+class _Clearance(NamedTuple):
+    """One checked configuration (see ``World._check_config``)."""
+
+    hit: tuple[int, int] | None
+    flange: float
+    arm: float
+    floor: float
+
+
+@dataclass
+class _ActiveGeoms:
+    """The checked robot geoms and their shapes' extents below their centres (one row each).
+
+    The lowest point of a geom with rotation R (world from geom) lies Σ_k |R_2k| h_k + r below
+    its centre: boxes have their half sizes as h and r = 0, capsules h = (0, 0, half length)
+    and their radius as r; a cylinder counts as its capsule (at most r too low: conservative).
+    """
+
+    ids: np.ndarray  # geom ids
+    half: np.ndarray  # (n, 3)
+    radius: np.ndarray
+    i_flange_all: np.ndarray  # row indices of the flange-rigid geoms
+    i_gripper: np.ndarray  # the same without the held-cube proxy
+    i_arm: np.ndarray  # row indices of the other geoms
+    i_proxy: int  # row of the held-cube proxy, or -1
+
+    @classmethod
+    def of(
+        cls, m: mujoco.MjModel, ids: np.ndarray, flange_geom: np.ndarray, proxy: int
+    ) -> _ActiveGeoms:
+        types = m.geom_type[ids]
+        size = m.geom_size[ids]
+        box = types == mujoco.mjtGeom.mjGEOM_BOX
+        axial = (types == mujoco.mjtGeom.mjGEOM_CAPSULE) | (types == mujoco.mjtGeom.mjGEOM_CYLINDER)
+        sphere = types == mujoco.mjtGeom.mjGEOM_SPHERE
+        if not (box | axial | sphere).all():
+            bad = [mujoco.mjtGeom(t).name for t in types[~(box | axial | sphere)]]
+            raise SimError(f"the checker handles boxes, capsules, cylinders, spheres; got {bad}")
+        half = np.where(box[:, None], size, 0.0)
+        half[axial, 2] = size[axial, 1]
+        flange = flange_geom[ids]
+        is_proxy = ids == proxy
+        return cls(
+            ids=ids,
+            half=half,
+            radius=np.where(box, 0.0, size[:, 0]),
+            i_flange_all=np.flatnonzero(flange),
+            i_gripper=np.flatnonzero(flange & ~is_proxy),
+            i_arm=np.flatnonzero(~flange),
+            i_proxy=int(np.flatnonzero(is_proxy)[0]) if is_proxy.any() else -1,
+        )
+
+    def refresh(self, m: mujoco.MjModel) -> None:
+        """Re-read the size of the held-cube proxy (a box)."""
+        self.half[self.i_proxy] = m.geom_size[int(self.ids[self.i_proxy])]
+
+    def heights(self, d: mujoco.MjData, table_top: float, safety: float) -> _Heights:
+        """The geoms' lowest points over ``table_top`` in ``d``, summarised per part."""
+        return _Heights(
+            *_heights_kernel(
+                d.geom_xpos, d.geom_xmat, self.ids, self.half, self.radius, self.i_arm,
+                self.i_gripper, self.i_proxy, table_top, safety, TOUCH,
+            )
+        )  # fmt: skip
+
+
+class _Heights(NamedTuple):
+    """Heights of the checked geoms' lowest points over the table top [m] (row indices into
+    :class:`_ActiveGeoms`)."""
+
+    lowest: float  # of every geom
+    flange: float  # of the flange-rigid geoms, the proxy included
+    arm: float  # of the other arm geoms
+    arm_row: int  # which
+    gripper: float  # of the flange-rigid geoms without the proxy
+    gripper_row: int  # which
+    gripper_eased: float  # the same, counting a height h < safety as h + safety - TOUCH
+    proxy: float  # of the held-cube proxy (inf without one)
+
+
+@numba.njit(cache=True)
+def _heights_kernel(
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    ids: np.ndarray,
+    half: np.ndarray,
+    radius: np.ndarray,
+    i_arm: np.ndarray,
+    i_gripper: np.ndarray,
+    i_proxy: int,
+    top: float,
+    safety: float,
+    touch: float,
+) -> tuple[float, float, float, int, float, int, float, float]:  # pragma: no cover - compiled
+    n = ids.shape[0]
+    h = np.empty(n)
+    for r in range(n):
+        g = ids[r]
+        drop = abs(xmat[g, 6]) * half[r, 0] + abs(xmat[g, 7]) * half[r, 1]
+        h[r] = xpos[g, 2] - drop - abs(xmat[g, 8]) * half[r, 2] - radius[r] - top
+    arm, arm_row = np.inf, -1
+    for r in i_arm:
+        if h[r] < arm:
+            arm, arm_row = h[r], r
+    gripper, gripper_row, eased = np.inf, -1, np.inf
+    for r in i_gripper:
+        if h[r] < gripper:
+            gripper, gripper_row = h[r], r
+        eased = min(eased, h[r] + (safety - touch) if h[r] < safety else h[r])
+    proxy = h[i_proxy] if i_proxy >= 0 else np.inf
+    flange = min(gripper, proxy)
+    return min(flange, arm), flange, arm, arm_row, gripper, gripper_row, eased, proxy
 
 
 class World:
@@ -330,12 +451,9 @@ class World:
         self._pick_target: str | None = None  # during execute: contacts with it are expected
         self._released: str | None = None  # during execute: allowed near the TCP
         self._lift_xy: np.ndarray | None = None
-        self._active_robot = np.zeros(0, dtype=int)
-        self._active_axial = np.zeros(0, dtype=bool)
-        self._active_radius = np.zeros(0)
-        self._active_half = np.zeros(0)
-        self._active_rbound = np.zeros(0)
-        self._active_cache: dict[bool, tuple[np.ndarray, ...]] = {}
+        self._active: _ActiveGeoms | None = None  # the checked robot geoms (see _set_proxy)
+        self._active_cache: dict[bool, _ActiveGeoms] = {}
+        self._env_cubes = np.zeros(0, dtype=int)
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)
@@ -360,6 +478,10 @@ class World:
         return T
 
     def _build_checker(self) -> None:
+        """The checker model's contact filters: every robot geom (and the held-cube proxy)
+        against the cubes' convex hulls, with a margin; MuJoCo's midphase is off, since it
+        bounds bodies by boxes fixed at compile time that miss the margins set here. The table
+        is checked apart (``_check_config``)."""
         m = self._checker_source
         if m.ngeom != self.model.ngeom:
             raise SimError("checker model differs from the physics model in its geoms")
@@ -367,23 +489,42 @@ class World:
         # The base and the shoulder only turn about the vertical axis at the mount: never checked.
         for name in (S.ARM_PREFIX + "base", S.ARM_PREFIX + "shoulder_link"):
             robot &= m.geom_bodyid != m.body(name).id
+        self._proxy = m.geom(S.HELD_PROXY).id
+        m.geom_sameframe[self._proxy] = 0  # its pose in the body is set at run time
+        # bodies rigid with the flange: the last wrist link and everything below it
+        wrist3 = m.body(S.ARM_PREFIX + "wrist_3_link").id
+        flange_body = np.zeros(m.nbody, dtype=bool)
+        for b in range(m.nbody):
+            k = b
+            while k > 0 and k != wrist3:
+                k = int(m.body_parentid[k])
+            flange_body[b] = k == wrist3
+        self._flange_geom = flange_body[m.geom_bodyid]
+        table_R = self.data.geom_xmat[self._table].reshape(3, 3)
+        if m.geom_type[self._table] != mujoco.mjtGeom.mjGEOM_BOX or not np.allclose(
+            table_R, np.eye(3)
+        ):
+            raise SimError("the checker needs an axis-aligned box table")
+        self._table_top = float(self.data.geom_xpos[self._table, 2] + m.geom_size[self._table, 2])
+        self._hull = {n: m.geom(S.CHECKER_HULL + n).id for n in self.cube_names}
+        self._hull_ids = np.array(list(self._hull.values()), dtype=int)
+        self._cube_of_hull = {g: n for n, g in self._hull.items()}
         env = np.zeros(m.ngeom, dtype=bool)
-        env[self._table] = True
-        for g in self._cube_geom.values():
-            env[g] = True
+        env[self._hull_ids] = True
+        self._geom_limit = np.where(self._flange_geom, LOOKAHEAD, ARM_LOOKAHEAD)
         m.geom_contype[:] = np.where(robot, 1, 0)
         m.geom_conaffinity[:] = np.where(env, 1, 0)
-        m.geom_margin[:] = np.where(robot, LOOKAHEAD, 0.0)
-        m.geom_gap[:] = 0.0
-        self._proxy = m.geom(S.HELD_PROXY).id
+        m.geom_margin[:] = np.where(robot, self._geom_limit, 0.0)
         m.geom_margin[self._proxy] = LOOKAHEAD
-        m.geom_sameframe[self._proxy] = 0  # its pose in the body is set at run time
+        m.geom_gap[:] = 0.0
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
         self._check_model = m
         self._check_data = mujoco.MjData(m)
         self._check_robot = robot
         self._check_env = env
         self._env_set = {int(g) for g in np.flatnonzero(env)}
         self._cube_geom_ids = np.array(list(self._cube_geom.values()), dtype=int)
+        self._cubes_top = -np.inf
         self._zone_half = self.cell_square_side / 2 + 0.005
 
     def _check_reachability(self) -> None:
@@ -631,28 +772,24 @@ class World:
 
     def _set_proxy(self, held: str | None) -> None:
         m = self._check_model
-        cubes = self._cube_geom_ids
-        m.geom_conaffinity[cubes] = self._check_env[cubes]
+        hulls = self._hull_ids
+        keep = np.ones(len(hulls), dtype=bool)
         if held is not None:
-            m.geom_conaffinity[self._cube_geom[held]] = 0
+            keep[self.cube_names.index(held)] = False
+        m.geom_conaffinity[hulls] = keep
+        self._env_cubes = self._cube_geom_ids[keep]
         self._proxy_cube = held
         # the active robot geoms and their shape data depend only on whether a cube is held
-        # (the proxy is a box: its size, which changes, never enters the axial terms)
-        cached = self._active_cache.get(held is not None)
-        if cached is None:
+        # (the proxy's row is refreshed below: its size changes with the cube)
+        active = self._active_cache.get(held is not None)
+        if active is None:
             robot = self._check_robot.copy()
             robot[self._proxy] = held is not None
-            active = np.flatnonzero(robot)
-            types = m.geom_type[active]
-            axial = (types == mujoco.mjtGeom.mjGEOM_CAPSULE) | (
-                types == mujoco.mjtGeom.mjGEOM_CYLINDER
-            )
-            cached = (active, axial, m.geom_size[active, 0].copy(), m.geom_size[active, 1].copy())
-            self._active_cache[held is not None] = cached
-        self._active_robot, self._active_axial, self._active_radius, self._active_half = cached
+            active = _ActiveGeoms.of(m, np.flatnonzero(robot), self._flange_geom, self._proxy)
+            self._active_cache[held is not None] = active
+        self._active = active
+        m.geom_contype[self._proxy] = held is not None
         if held is None:
-            m.geom_contype[self._proxy] = 0
-            self._active_rbound = m.geom_rbound[self._active_robot].copy()
             return
         if held == self.held:
             rel = self._current_rel(held)  # as it sits in the pads now
@@ -672,8 +809,7 @@ class World:
         m.geom_size[self._proxy] = [spec.size / 2, spec.size / 2, spec.height / 2]
         m.geom_rbound[self._proxy] = float(np.linalg.norm(m.geom_size[self._proxy]))
         m.geom_aabb[self._proxy] = np.concatenate([np.zeros(3), m.geom_size[self._proxy]])
-        m.geom_contype[self._proxy] = 1
-        self._active_rbound = m.geom_rbound[self._active_robot].copy()
+        active.refresh(m)
 
     def _current_rel(self, cube: str) -> np.ndarray:
         b = self._cube_body[cube]
@@ -695,74 +831,129 @@ class World:
         pick_target: str | None,
         place_cell: Cell | None,
         *,
-        skip_above: float | None = None,
+        env_top: float | None = None,
         released: str | None = None,
-    ) -> tuple[int, int] | float:
+    ) -> _Clearance:
         """Check one configuration of the checker model.
 
-        Returns the first geom pair closer than the safety margin, or else a lower bound on the
-        distance between the robot (held cube included) and the environment [m], capped at the
-        look-ahead margin (and at twice the safety margin where an allowed contact is near). With
-        ``skip_above`` (the environment's top, z [m]), a configuration whose robot geoms all lie
-        higher than that returns the vertical gap without running the collision detector.
+        Returns :class:`_Clearance` ``(hit, flange, arm, floor)``: ``hit`` is the first
+        robot/environment geom pair closer than the safety margin (else None); ``flange`` and
+        ``arm`` are lower bounds on the distance to the environment of the flange-rigid geoms
+        (wrist 3, gripper, held cube) and of the other arm geoms [m], exact up to
+        :data:`LOOKAHEAD` and :data:`ARM_LOOKAHEAD`. With ``env_top`` (the environment's top, z
+        [m]), a configuration whose geoms all lie higher than that by more than the look-ahead
+        returns those heights without the collision detector. The flange bound is capped at the
+        edge of an allowed-contact zone plus the margin. ``floor`` is the smallest step the
+        flange part may take (2m, or 2 :data:`TOUCH` where the gripper is near the table).
+
+        The table counts as the half-space below its top: a geom's distance is the height of
+        its lowest point (exact over the table, a lower bound anywhere). For the cubes,
+        ``mj_collision`` reports every robot geom nearer than its margin to a cube's convex hull
+        (midphase off), and each such pair is measured with ``mj_geomDistance`` (the convex
+        collider's face clipping can report a few tenths of a millimetre too much).
         """
         m, d = self._check_model, self._check_data
+        act = self._active
+        assert act is not None
         safety = self.settings.sweep_margin
         d.qpos[self._arm_qview] = q
         mujoco.mj_kinematics(m, d)
-        # the pads reach below the TCP: unless the TCP is that high, no geom is either
-        if skip_above is not None and d.site_xpos[self._tcp, 2] > skip_above + LOOKAHEAD:
-            # lowest point: capsules and cylinders by their axis, other geoms by their sphere
-            idx = self._active_robot
-            low = d.geom_xpos[idx, 2] - np.where(
-                self._active_axial,
-                np.abs(d.geom_xmat[idx, 8]) * self._active_half + self._active_radius,
-                self._active_rbound,
-            )
-            gap = float(low.min()) - skip_above
-            if gap > LOOKAHEAD:
-                return gap
-        mujoco.mj_collision(m, d)
-        n = d.ncon
-        if n == 0:
-            return LOOKAHEAD
-        con = d.contact
-        g1s, g2s, dists = con.geom1.tolist(), con.geom2.tolist(), con.dist.tolist()
-        env_set = self._env_set
-        clearance = LOOKAHEAD
+        ids = act.ids
+        h = act.heights(d, self._table_top, safety)
+        best_f, best_a = LOOKAHEAD, ARM_LOOKAHEAD
+        if env_top is not None:
+            gap_f = h.flange + self._table_top - env_top
+            gap_a = h.arm + self._table_top - env_top
+            if gap_f > LOOKAHEAD and gap_a > ARM_LOOKAHEAD:  # above everything
+                return _Clearance(None, gap_f, gap_a, 2.0 * safety)
+            best_f, best_a = max(best_f, gap_f), max(best_a, gap_a)
+        floor = 2.0 * safety
         # An allowed contact stays allowed only inside its zone: the step is capped by the
         # distance to the zone's edge (no point moves further than the bound).
         zone_left = LOOKAHEAD
+        # -- the table
+        if h.arm < safety:
+            return _Clearance((int(ids[h.arm_row]), self._table), 0.0, 0.0, floor)
+        best_a = min(best_a, h.arm)
+        if h.proxy < LOOKAHEAD:
+            left = self._proxy_zone_left(d, place_cell)
+            if left > 0.0:  # off the table where it stood, or down in the target cell
+                zone_left = min(zone_left, left)
+            elif h.proxy < safety:
+                return _Clearance((self._proxy, self._table), 0.0, 0.0, floor)
+            else:
+                best_f = min(best_f, h.proxy)
+        if h.gripper < 3.0 * safety:  # the gripper may be inside the margin (below)
+            floor = 2.0 * TOUCH
+        if h.gripper < safety:
+            # grasping or setting down a cube, the pads may come closer than the margin to
+            # the table, not closer than TOUCH: their steps then keep TOUCH
+            left = self._grasp_zone_left(d, pick_target, released, place_cell)
+            if h.gripper < TOUCH or left <= 0.0:
+                return _Clearance((int(ids[h.gripper_row]), self._table), 0.0, 0.0, floor)
+            zone_left = min(zone_left, left)
+            best_f = min(best_f, h.gripper_eased)
+        else:
+            best_f = min(best_f, h.gripper)
+        # -- the cubes
+        if not self._env_cubes.size or h.lowest + self._table_top > self._cubes_top + ARM_LOOKAHEAD:
+            return _Clearance(None, min(best_f, zone_left + safety), best_a, floor)
         # cubes the gripper may touch while the TCP is near them: the pick target (closing
-        # around it) and the cube just released (the open gripper still surrounds it)
-        near_ok: dict[int, bool] = {}
-        table_ok: bool | None = None
+        # around it) and the cube just released (the open gripper surrounds it) leave the
+        # collision detector while the TCP is inside their zone
+        allowed = []
+        for name in (pick_target, released):
+            if name is not None and name != self._proxy_cube:
+                off = self._tip_offset(d, name)
+                if off < PICK_ZONE:
+                    zone_left = min(zone_left, PICK_ZONE - off)
+                    allowed.append(self._hull[name])
+        if allowed:
+            m.geom_conaffinity[allowed] = 0
+            mujoco.mj_collision(m, d)
+            m.geom_conaffinity[allowed] = 1
+        else:
+            mujoco.mj_collision(m, d)
+        n = d.ncon
+        con = d.contact
+        g1s, g2s = con.geom1[:n].tolist(), con.geom2[:n].tolist()
+        hulls, flange_geom = self._cube_of_hull, self._flange_geom
+        measured: set[tuple[int, int]] = set()
         for i in range(n):
             a, b = g1s[i], g2s[i]
-            if a in env_set:
+            if a in hulls:
                 a, b = b, a
-            cube_name = self._cube_of_geom.get(b)
-            if cube_name is not None and cube_name in (pick_target, released):
-                if b not in near_ok:
-                    off = self._tip_offset(d, cube_name)
-                    near_ok[b] = off < PICK_ZONE
-                    if near_ok[b]:
-                        zone_left = min(zone_left, PICK_ZONE - off)
-                if near_ok[b]:
-                    continue
-            if a == self._proxy and b == self._table:
-                if table_ok is None:
-                    left = self._proxy_zone_left(d, place_cell)
-                    table_ok = left > 0.0
-                    if table_ok:
-                        zone_left = min(zone_left, left)
-                if table_ok:  # off the table where it stood, or down in the target cell
-                    continue
-            if dists[i] < safety:
-                return a, b
-            clearance = min(clearance, dists[i])
-        # the zone cap is a distance the path may move, the clearance one that keeps the margin
-        return min(clearance, zone_left + safety)
+            if (a, b) in measured:
+                continue
+            measured.add((a, b))
+            fl = bool(flange_geom[a])
+            dist = mujoco.mj_geomDistance(m, d, a, b, best_f if fl else best_a, None)
+            if dist < safety:
+                return _Clearance((a, b), 0.0, 0.0, floor)
+            if fl:
+                best_f = min(best_f, dist)
+            else:
+                best_a = min(best_a, dist)
+        # the zone cap is a distance the TCP may move, the clearance one that keeps the margin
+        return _Clearance(None, min(best_f, zone_left + safety), best_a, floor)
+
+    def _grasp_zone_left(
+        self,
+        d: mujoco.MjData,
+        pick_target: str | None,
+        released: str | None,
+        place_cell: Cell | None,
+    ) -> float:
+        """How far the gripper is inside a zone where it grasps or sets down a cube (the TCP
+        near the pick target or the cube just released, the held cube in its lift square or
+        the target cell), or <= 0 outside every one [m]."""
+        left = -1.0
+        for name in (pick_target, released):
+            if name is not None:
+                left = max(left, PICK_ZONE - self._tip_offset(d, name))
+        if self._proxy_cube is not None:
+            left = max(left, self._proxy_zone_left(d, place_cell))
+        return left
 
     def _tip_offset(self, d: mujoco.MjData, cube: str) -> float:
         """XY distance of the TCP from a cube's centre in ``d`` [m]."""
@@ -783,28 +974,35 @@ class World:
         return left
 
     @staticmethod
-    def _path_point(qs: np.ndarray, cum: list[float], s: float) -> tuple[np.ndarray, int]:
-        """The configuration at swept-bound distance ``s`` along the path (linear in joint
-        space between waypoints) and the waypoint it is reported as: the segment's end, or
-        the waypoint itself when ``s`` falls on one."""
-        if s <= 0.0:
-            return qs[0], 0
-        if s >= cum[-1]:
-            return qs[-1], len(qs) - 1
-        i = bisect.bisect_right(cum, s) - 1  # cum[i] <= s < cum[i + 1]
-        frac = (s - cum[i]) / (cum[i + 1] - cum[i])
-        if frac <= 0.0:
-            return qs[i], i
+    def _advance_along(cum: list[float], u: float, dist: float) -> float:
+        """The path parameter (waypoint index + fraction) ``dist`` further than ``u`` along the
+        piecewise-linear cumulative bound ``cum`` (cum[i] at waypoint i)."""
+        target = _cum_at(cum, u) + dist
+        if target >= cum[-1]:
+            return float(len(cum) - 1)
+        j = bisect.bisect_right(cum, target) - 1  # cum[j] <= target < cum[j + 1]
+        return j + (target - cum[j]) / (cum[j + 1] - cum[j])
+
+    @staticmethod
+    def _path_point(qs: np.ndarray, u: float) -> tuple[np.ndarray, int]:
+        """The configuration at path parameter ``u`` (linear in joint space between waypoints)
+        and the waypoint it is reported as: the segment's end, or the waypoint itself when
+        ``u`` falls on one."""
+        i = int(u)
+        frac = u - i
+        if frac <= 0.0 or i >= len(qs) - 1:
+            return qs[min(i, len(qs) - 1)], min(i, len(qs) - 1)
         return qs[i] + frac * (qs[i + 1] - qs[i]), i + 1
 
-    def _env_top(self, held: str | None) -> float:
-        """Highest point of the table and of every cube but the held one, z [m]."""
-        d, m = self._check_data, self._check_model
-        top = self.table_height
-        for name, g in self._cube_geom.items():
-            if name != held:
-                top = max(top, float(d.geom_xpos[g, 2] + m.geom_rbound[g]))
-        return top
+    def _refresh_env(self) -> None:
+        """Pose the checker's cubes (after a sync) and note the top of those not held, z [m]."""
+        m, d = self._check_model, self._check_data
+        mujoco.mj_kinematics(m, d)
+        cubes = self._env_cubes
+        self._cubes_top = -np.inf
+        if len(cubes):
+            drop = (np.abs(d.geom_xmat[cubes, 6:9]) * m.geom_size[cubes]).sum(axis=1)
+            self._cubes_top = float((d.geom_xpos[cubes, 2] + drop).max())
 
     def validate(
         self,
@@ -821,11 +1019,14 @@ class World:
         with a margin m, except the cube to be grasped at the end of a pick and the cube just
         released at the start of the next movement (each while the TCP is within 15 mm of its
         centre in XY), and the table under the held cube where it is lifted and in the target
-        cell at the end of a place. :func:`~dmptamp.sim.kinematics.sweep_bounds` bounds how far
-        any robot point moves along the path (linear in joint space between waypoints). Where a
-        configuration has clearance c (the nearest reported contact, the look-ahead if none, or
-        the vertical gap above the environment), the next check is max(c − m, 2m) of that bound
-        further (conservative advancement): with c − m nothing comes closer than m; with 2m both
+        cell at the end of a place. Two parts are tracked apart: the flange-rigid geoms (last
+        wrist link, gripper, held cube) and the other arm links.
+        :func:`~dmptamp.sim.kinematics.path_sweep_bounds` bounds how far any point of each part
+        moves along the path (linear in joint space between waypoints). Where a configuration
+        has clearance c for a part (its exact distance to the table and the cubes up to the
+        look-ahead, or its height above the environment), the next check is at most
+        max(c − m, 2m) of that part's bound further (conservative advancement, after Schwarzer,
+        Saha and Latombe, IEEE T-RO 2005): with c − m nothing comes closer than m; with 2m both
         checks have clearance >= m and every configuration between is within m of motion of one
         of them, so it cannot touch. Near an allowed contact the step is capped by the distance
         to the edge of its zone.
@@ -858,6 +1059,7 @@ class World:
         held = self.held if held is None else held
         self._sync_checker()
         self._set_proxy(held)
+        self._refresh_env()
         self._lift_xy = None
         self._valid_key = None
         if held is not None and held == self.held and self._grasp_xy is not None:
@@ -867,32 +1069,84 @@ class World:
             d.qpos[self._arm_qpos] = qs[0]
             mujoco.mj_kinematics(self._check_model, d)
             self._lift_xy = np.array(d.geom_xpos[self._proxy][:2])
-        # cum[i]: bound on how far any robot point has moved at waypoint i [m]
-        steps = sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT)
-        cum = [0.0, *itertools.accumulate(steps.tolist())]
-        top = self._env_top(held)
+        # cum[i]: bounds on how far any robot point, and any flange-rigid point, has moved at
+        # waypoint i [m]
+        whole, rigid = path_sweep_bounds(
+            qs, self._flange2tcp, SWEEP_EXTENT, self._flange_extent(qs[0])
+        )
+        assert rigid is not None
+        cum_arm = [0.0, *itertools.accumulate(whole.tolist())]
+        cum_flange = [0.0, *itertools.accumulate(np.minimum(whole, rigid).tolist())]
+        top = max(self._table_top, self._cubes_top)
         safety = self.settings.sweep_margin
-        s, n_checked = 0.0, 0
-        while True:
-            q, i = self._path_point(qs, cum, s)
-            out = self._check_config(q, pick_target, place_cell, skip_above=top, released=released)
+        last = float(len(qs) - 1)
+        n_checked = 0
+
+        def check(u: float) -> tuple[_Clearance, int]:
+            nonlocal n_checked
             n_checked += 1
-            if isinstance(out, tuple):
-                pair = (self._geom_label(out[0]), self._geom_label(out[1]))
-                return ValidationResult(
-                    Status.COLLISION,
-                    i,
-                    pair,
-                    f"{pair[0]} hits {pair[1]} at waypoint {i}",
-                    n_checked,
-                )
-            if s >= cum[-1]:
-                return ValidationResult(Status.SUCCESS, n_checked=n_checked)
-            # Conservative advancement: with clearance c here, nothing comes closer than the
-            # safety margin m before any point has moved by c - m. The step is at least 2m:
-            # both ends then have clearance >= m, so every configuration between them is within
-            # m of motion of one end and cannot touch.
-            s = min(cum[-1], s + max(out - safety, 2.0 * safety))
+            q, i = self._path_point(qs, u)
+            return self._check_config(q, pick_target, place_cell, env_top=top, released=released), i
+
+        def collision(c: _Clearance, i: int) -> ValidationResult:
+            assert c.hit is not None
+            pair = (self._geom_label(c.hit[0]), self._geom_label(c.hit[1]))
+            msg = f"{pair[0]} hits {pair[1]} at waypoint {i}"
+            return ValidationResult(Status.COLLISION, i, pair, msg, n_checked)
+
+        u = 0.0
+        here, i = check(u)
+        if here.hit is not None:
+            return collision(here, i)
+        while u < last:
+            # Conservative advancement, per part: with clearance c here, nothing of the part
+            # comes closer than the safety margin m before any of its points has moved by
+            # c - m. The step is at least 2m: both ends then have clearance >= m, so every
+            # configuration between them is within m of motion of one end and cannot touch
+            # (2 TOUCH for the gripper near the table, which may come within TOUCH of it).
+            reach_f = max(here.flange - safety, here.floor)
+            reach_a = max(here.arm - safety, 2.0 * safety)
+            safe = min(
+                self._advance_along(cum_flange, u, reach_f),
+                self._advance_along(cum_arm, u, reach_a),
+            )
+            # Twice as far is safe too when the far end's clearance covers the rest: every
+            # point between is then within c - m of motion of one end or the other.
+            far = min(
+                self._advance_along(cum_flange, u, 2.0 * reach_f),
+                self._advance_along(cum_arm, u, 2.0 * reach_a),
+            )
+            if far > safe:
+                there, i = check(far)
+                if there.hit is None:
+                    floor = min(here.floor, there.floor)
+                    b_f = _cum_at(cum_flange, far) - _cum_at(cum_flange, u)
+                    b_a = _cum_at(cum_arm, far) - _cum_at(cum_arm, u)
+                    if (reach_f + max(there.flange - safety, 0.0) >= b_f or b_f <= floor) and (
+                        reach_a + max(there.arm - safety, 0.0) >= b_a or b_a <= 2.0 * safety
+                    ):
+                        u, here = far, there
+                        continue
+            there, i = check(safe)
+            if there.hit is not None:
+                return collision(there, i)
+            u, here = safe, there
+        return ValidationResult(Status.SUCCESS, n_checked=n_checked)
+
+    def _flange_extent(self, q: np.ndarray) -> tuple[float, float]:
+        """``(ρ, e)`` of the checked flange-rigid geoms at ``q``: the largest distance of any of
+        their points from the flange axis through the TCP, and from the TCP [m]."""
+        m, d = self._check_model, self._check_data
+        act = self._active
+        assert act is not None
+        d.qpos[self._arm_qview] = q
+        mujoco.mj_kinematics(m, d)
+        ids = act.ids[act.i_flange_all]
+        rel = d.geom_xpos[ids] - d.site_xpos[self._tcp]
+        axis = d.site_xmat[self._flange].reshape(3, 3)[:, 2]
+        radial = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)
+        rb = m.geom_rbound[ids]
+        return float((radial + rb).max()), float((np.linalg.norm(rel, axis=1) + rb).max())
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
@@ -916,12 +1170,14 @@ class World:
         if key != self._valid_key:
             self._sync_checker()
             self._set_proxy(held)
+            self._refresh_env()
             self._valid_key = key
         q = np.asarray(q, dtype=float)
         if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
             return False
         self._lift_xy = self._grasp_xy if held is not None and held == self.held else None
-        return not isinstance(self._check_config(q, None, place_cell), tuple)
+        top = max(self._table_top, self._cubes_top)
+        return self._check_config(q, None, place_cell, env_top=top).hit is None
 
     # -- execution ----------------------------------------------------------------------------
 
@@ -1299,8 +1555,12 @@ class _Recorder:
 # capsules' radius (0.06), the open fingers (0.058 from the TCP axis) and a held cube's corner
 # (at most 0.083 from its centre for L̂ = 0.048, Ĥ = 0.15), rounded up.
 SWEEP_EXTENT = 0.09
-# Distance up to which the checker reports contacts (the collision detector's margin), the
-# largest step of the conservative advancement near obstacles [m].
+# Distance up to which the checker measures the gripper's (and held cube's) clearance exactly,
+# and the arm links' (further from everything, with a looser motion bound) [m].
 LOOKAHEAD = 0.05
+ARM_LOOKAHEAD = 0.15
+# Closest the gripper may come to the table while it grasps or sets down a cube (inside the
+# margin: closed on a cube standing on the table, the 2F-85's pads are 3.9 mm above it) [m].
+TOUCH = 0.001
 PICK_ZONE = 0.015  # TCP within this of a pick target's centre (XY): contacts with it allowed [m]
 MIN_TIP_HEIGHT = 0.01  # lowest TCP height above the table the reachability check asks for [m]
