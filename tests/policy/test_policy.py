@@ -124,6 +124,17 @@ def test_rollout_shape_and_endpoints(trained: tuple) -> None:
     assert np.linalg.norm(traj.ys[-1] - goal) < 1e-6
 
 
+def test_rollout_accepts_the_weights_predict_gave(trained: tuple) -> None:
+    policy = trained[0].policy
+    rl = policy.trained_rl[1]
+    start, goal = np.array([0.4, -0.1, 0.05]), np.array([0.6, 0.1, 0.02])
+    plain = policy.rollout(0.3, rl, start, goal).ys
+    given = policy.rollout(0.3, rl, start, goal, theta=policy.predict(0.3, rl)).ys
+    np.testing.assert_array_equal(plain, given)
+    with pytest.raises(PolicyInputError, match="theta must have shape"):
+        policy.rollout(0.3, rl, start, goal, theta=np.zeros(3))
+
+
 def test_rollout_with_different_heights(trained: tuple) -> None:
     """From a high home pose down to a cube: well defined, ends at the goal, clears the line."""
     policy = trained[0].policy

@@ -31,7 +31,7 @@ def test_fallback_shapes_start_with_the_request_and_only_get_safer(policy: Any) 
     solver = DmpTampSolver(policy)
     lo, hi = policy.rc_range
     for rc, rl in [(0.1, 0.3), (0.35, 1.0), (0.95, 0.5)]:
-        shapes = solver._candidates(rc, rl)
+        shapes = list(solver._candidates(rc, rl))
         assert shapes[0][:2] == (rc, rl)
         assert len({s[:2] for s in shapes}) == len(shapes)
         for r_c, r_l, _clipped in shapes:

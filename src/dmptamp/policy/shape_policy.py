@@ -211,7 +211,15 @@ class ShapePolicy:
         out[2] = theta[nb:]
         return out
 
-    def rollout(self, rc: float, rl: float, start: np.ndarray, goal: np.ndarray) -> Trajectory:
+    def rollout(
+        self,
+        rc: float,
+        rl: float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        *,
+        theta: np.ndarray | None = None,
+    ) -> Trajectory:
         """The trajectory for (r_c, r_L) from ``start`` to ``goal`` in world coordinates.
 
         The forcing term learned on the demonstration (along +X) is roto-dilated to the
@@ -225,6 +233,7 @@ class ShapePolicy:
             rl: Requested r_L, one of :attr:`trained_rl`.
             start: Start, shape (3,) [m].
             goal: Goal, shape (3,) [m].
+            theta: The weights :meth:`predict` gave for (r_c, r_L), if already at hand.
 
         Returns:
             Trajectory with ys of shape (n_steps, 3) [m].
@@ -246,7 +255,12 @@ class ShapePolicy:
                 f"start {start.tolist()} and goal {goal.tolist()} coincide horizontally; "
                 "a shape needs a horizontal start -> goal distance"
             )
-        weights = self.full_weights(self._predict_rl(rc, rl))
+        if theta is None:
+            theta = self._predict_rl(rc, rl)
+        elif np.shape(theta) != (2 * self.n_basis,):
+            want = (2 * self.n_basis,)
+            raise PolicyInputError(f"theta must have shape {want}, got {np.shape(theta)}")
+        weights = self.full_weights(theta)
         rotation = roto_dilatation(start, goal, self._demo_start, self._demo_goal)
         if goal[2] == start[2]:
             return self.dmp.rollout(start, goal, weights, rotation)

@@ -27,7 +27,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, Protocol
@@ -66,7 +66,15 @@ class ShapePolicyLike(Protocol):
 
     def predict(self, rc: float, rl: float) -> np.ndarray: ...
 
-    def rollout(self, rc: float, rl: float, start: np.ndarray, goal: np.ndarray) -> Any: ...
+    def rollout(
+        self,
+        rc: float,
+        rl: float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        *,
+        theta: np.ndarray | None = None,
+    ) -> Any: ...
 
 
 class _Timer:
@@ -165,12 +173,12 @@ class DmpTampSolver:
         return result
 
     # ----------------------------------------------------------------------------- shapes
-    def _candidates(self, rc: float, rl: float) -> list[tuple[float, float, bool]]:
-        """The requested shape first, then steeper r_L, then larger r_c (each clipped to range)."""
+    def _candidates(self, rc: float, rl: float) -> Iterator[tuple[float, float, bool]]:
+        """The requested shape first, then steeper r_L, then larger r_c (each clipped to range);
+        generated as they are tried."""
         lo, hi = self.policy.rc_range
         trained = sorted(float(r) for r in self.policy.trained_rl)
         ex = self.config.executive
-        out: list[tuple[float, float, bool]] = []
         seen: set[tuple[float, float]] = set()
         for k in range(ex.n_rc_steps + 1):
             rc_k = rc + k * ex.rc_step
@@ -184,8 +192,7 @@ class DmpTampSolver:
                 key = (round(rc_k, 9), round(r, 9))
                 if key not in seen:
                     seen.add(key)
-                    out.append((rc_k, r, clipped))
-        return out
+                    yield rc_k, r, clipped
 
     def _nearest_rl(self, rl: float) -> float:
         trained = [float(r) for r in self.policy.trained_rl]
@@ -215,10 +222,9 @@ class DmpTampSolver:
         """
         from dmptamp.sim import Status
 
-        if inputs is None:
-            shapes: list[tuple[float, float, bool] | None] = [None]
-        else:
-            shapes = list(self._candidates(inputs.rc, self._nearest_rl(inputs.rl)))
+        shapes: Iterable[tuple[float, float, bool] | None] = (
+            [None] if inputs is None else self._candidates(inputs.rc, self._nearest_rl(inputs.rl))
+        )
         n = 0
         for shape in shapes:
             n += 1
@@ -228,9 +234,9 @@ class DmpTampSolver:
             else:
                 rc, rl, clipped = shape
                 with timer("policy"):
-                    self.policy.predict(rc, rl)
+                    theta = self.policy.predict(rc, rl)
                 with timer("rollout"):
-                    ys = np.asarray(self.policy.rollout(rc, rl, start, goal).ys)
+                    ys = np.asarray(self.policy.rollout(rc, rl, start, goal, theta=theta).ys)
                 record.clipped = record.clipped or clipped
             yaw_path = np.linspace(yaws[0], yaws[1], len(ys))
             with timer("ik"):
