@@ -9,7 +9,6 @@ MuJoCo scene through ``World.is_valid``), so this module itself knows nothing ab
 from __future__ import annotations
 
 import enum
-import gc
 import itertools
 import logging
 import time
@@ -142,9 +141,10 @@ def rrt_connect(
         qs = _densify(raw, max_step)
         simplify = time.perf_counter() - t0
         status = MotionStatus.SUCCESS
-    # nanobind reports leaked instances at exit unless the OMPL objects go first (PACKAGES.md)
+    # nanobind reports leaked instances at exit unless the OMPL objects go first (PACKAGES.md);
+    # they hold no reference cycles, so deleting them frees them (a gc.collect() here would
+    # cost the query a full collection of the process, tens of milliseconds)
     del planner, ss, si, start, goal, rv_bounds, space
-    gc.collect()
     logger.debug("rrt_connect: %s in %.3f s, %d checks", status.value, planning_s, n_checks)
     return MotionPlan(status, qs, planning_s, simplify, n_checks)
 
