@@ -49,13 +49,13 @@ def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, in
     cubes = [world._cube_geom[n] for n in world.cube_names if n != held]
     target = kwargs.get("pick_target")
     place_cell = kwargs.get("place_cell")
-    margin = world.settings.sweep_margin
     n_bad, worst = 0, 0.0
     for q in qs[::2]:
         got = world._check_config(q, target, place_cell)
         if got.hit is not None:
             continue
         true_f, true_a = LOOKAHEAD, ARM_LOOKAHEAD
+        grasping = world._grasp_zone_left(d, target, None, place_cell) > 0.0
         for g in robot:
             flange = bool(world._flange_geom[g])
             for e in [world._table, *cubes]:
@@ -65,8 +65,8 @@ def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, in
                     if world._tip_offset(d, target) < PICK_ZONE:
                         continue  # closing around the pick target
                 dist = mujoco.mj_geomDistance(m, d, g, e, 1.0, None)
-                if e == world._table and flange and dist < margin:
-                    continue  # the pads over the table while grasping (allowed to TOUCH)
+                if e == world._table and flange and grasping:
+                    continue  # the gripper over the table while grasping (its margin is TOUCH)
                 if flange:
                     true_f = min(true_f, dist)
                 else:

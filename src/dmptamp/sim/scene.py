@@ -42,27 +42,11 @@ RIGHT_PADS = (GRIPPER_PREFIX + "right_pad1", GRIPPER_PREFIX + "right_pad2")
 GRIPPER_BASE = GRIPPER_PREFIX + "base"
 HELD_PROXY = "held_proxy"
 TABLE = "table"
-# Geoms that only the collision checker uses (no contacts, no mass, hidden in the physics): each
-# cube as a convex mesh (MuJoCo finds every box near a convex mesh; its box-box collider does
-# not, see docs/sim.md).
-CHECKER_HULL = "checker/hull_"  # + cube name
-CHECKER_GROUP = 5
 # Stiff cube and table contacts (the 2F-85 pads' own values): the closing fingers would otherwise
 # press a cube millimetres into the default soft table.
 HARD_SOLREF = (0.004, 1.0)
 HARD_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 TABLE_MARGIN = 0.25  # table extends this far beyond the grid and the robot base [m]
-
-
-_CHECKER_ONLY: dict = {
-    "type": mujoco.mjtGeom.mjGEOM_MESH,
-    "contype": 0,
-    "conaffinity": 0,
-    "group": CHECKER_GROUP,
-    "rgba": [0.0, 0.0, 0.0, 0.0],
-    "mass": 0.0,
-    "density": 0.0,
-}
 
 
 def set_options(spec: mujoco.MjSpec, settings: SimSettings) -> None:
@@ -187,12 +171,6 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
             condim=4,  # torsional friction keeps a pinched cube from spinning between the pads
             solref=list(HARD_SOLREF),
             solimp=list(HARD_SOLIMP),
-        )
-        hx, hz = cube.size / 2, cube.height / 2
-        hull = [[sx * hx, sy * hx, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-        spec.add_mesh(name=CHECKER_HULL + cube.name, uservert=np.ravel(hull).tolist())
-        body.add_geom(
-            name=CHECKER_HULL + cube.name, meshname=CHECKER_HULL + cube.name, **_CHECKER_ONLY
         )
     # Cameras.
     cx = float(corners[:, 0].mean())

@@ -12,7 +12,6 @@ import contextlib
 import copy
 import enum
 import functools
-import itertools
 import logging
 import math
 import time
@@ -282,6 +281,8 @@ class _ActiveGeoms:
     """
 
     ids: np.ndarray  # geom ids
+    flange: list[bool]  # rigid with the flange, per row
+    limit: np.ndarray  # look-ahead per row [m]
     half: np.ndarray  # (n, 3)
     radius: np.ndarray
     i_flange_all: np.ndarray  # row indices of the flange-rigid geoms
@@ -307,6 +308,8 @@ class _ActiveGeoms:
         is_proxy = ids == proxy
         return cls(
             ids=ids,
+            flange=flange.tolist(),
+            limit=np.where(flange, LOOKAHEAD, ARM_LOOKAHEAD),
             half=half,
             radius=np.where(box, 0.0, size[:, 0]),
             i_flange_all=np.flatnonzero(flange),
@@ -319,14 +322,61 @@ class _ActiveGeoms:
         """Re-read the size of the held-cube proxy (a box)."""
         self.half[self.i_proxy] = m.geom_size[int(self.ids[self.i_proxy])]
 
-    def heights(self, d: mujoco.MjData, table_top: float, safety: float) -> _Heights:
+    def heights(self, d: mujoco.MjData, table_top: float) -> _Heights:
         """The geoms' lowest points over ``table_top`` in ``d``, summarised per part."""
         return _Heights(
             *_heights_kernel(
                 d.geom_xpos, d.geom_xmat, self.ids, self.half, self.radius, self.i_arm,
-                self.i_gripper, self.i_proxy, table_top, safety, TOUCH,
+                self.i_gripper, self.i_proxy, table_top,
             )
         )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _extent_kernel(
+    xpos: np.ndarray, rbound: np.ndarray, ids: np.ndarray, tcp: np.ndarray, axis: np.ndarray
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """(ρ, e) of the geoms ``ids``: their bounding spheres' furthest reach from the axis through
+    ``tcp`` along unit ``axis``, and from ``tcp`` [m]."""
+    rho, ext = 0.0, 0.0
+    for g in ids:
+        rx, ry, rz = xpos[g, 0] - tcp[0], xpos[g, 1] - tcp[1], xpos[g, 2] - tcp[2]
+        along = rx * axis[0] + ry * axis[1] + rz * axis[2]
+        dist_sq = rx * rx + ry * ry + rz * rz
+        rho = max(rho, math.sqrt(max(dist_sq - along * along, 0.0)) + rbound[g])
+        ext = max(ext, math.sqrt(dist_sq) + rbound[g])
+    return rho, ext
+
+
+@numba.njit(cache=True)
+def _sphere_pairs(
+    xpos: np.ndarray,
+    rbound: np.ndarray,
+    ids: np.ndarray,
+    limit: np.ndarray,
+    cubes: np.ndarray,
+    skip: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Robot rows × cube columns whose bounding spheres come nearer than the row's look-ahead,
+    nearest first, with that lower bound on their distance [m]."""
+    n, k = ids.shape[0], cubes.shape[0]
+    rows = np.empty(n * k, dtype=np.int64)
+    cols = np.empty(n * k, dtype=np.int64)
+    lower = np.empty(n * k)
+    count = 0
+    for c in range(k):
+        if skip[c]:
+            continue
+        e = cubes[c]
+        for r in range(n):
+            g = ids[r]
+            dx, dy, dz = xpos[g, 0] - xpos[e, 0], xpos[g, 1] - xpos[e, 1], xpos[g, 2] - xpos[e, 2]
+            lb = math.sqrt(dx * dx + dy * dy + dz * dz) - rbound[g] - rbound[e]
+            if lb < limit[r]:
+                rows[count], cols[count], lower[count] = r, c, lb
+                count += 1
+    order = np.argsort(lower[:count])
+    return rows[:count][order], cols[:count][order], lower[:count][order]
 
 
 class _Heights(NamedTuple):
@@ -339,7 +389,6 @@ class _Heights(NamedTuple):
     arm_row: int  # which
     gripper: float  # of the flange-rigid geoms without the proxy
     gripper_row: int  # which
-    gripper_eased: float  # the same, counting a height h < safety as h + safety - TOUCH
     proxy: float  # of the held-cube proxy (inf without one)
 
 
@@ -354,9 +403,7 @@ def _heights_kernel(
     i_gripper: np.ndarray,
     i_proxy: int,
     top: float,
-    safety: float,
-    touch: float,
-) -> tuple[float, float, float, int, float, int, float, float]:  # pragma: no cover - compiled
+) -> tuple[float, float, float, int, float, int, float]:  # pragma: no cover - compiled
     n = ids.shape[0]
     h = np.empty(n)
     for r in range(n):
@@ -367,14 +414,13 @@ def _heights_kernel(
     for r in i_arm:
         if h[r] < arm:
             arm, arm_row = h[r], r
-    gripper, gripper_row, eased = np.inf, -1, np.inf
+    gripper, gripper_row = np.inf, -1
     for r in i_gripper:
         if h[r] < gripper:
             gripper, gripper_row = h[r], r
-        eased = min(eased, h[r] + (safety - touch) if h[r] < safety else h[r])
     proxy = h[i_proxy] if i_proxy >= 0 else np.inf
     flange = min(gripper, proxy)
-    return min(flange, arm), flange, arm, arm_row, gripper, gripper_row, eased, proxy
+    return min(flange, arm), flange, arm, arm_row, gripper, gripper_row, proxy
 
 
 class World:
@@ -419,6 +465,9 @@ class World:
         self._cube_bodies = np.array([self._cube_body[n] for n in self.cube_names])
         self._cube_sizes = np.array([c.size for c in self.config.cubes])
         self._cube_heights = np.array([c.height for c in self.config.cubes])
+        # a cube's footprint corners in its own frame, x and y, shape (k, 4) [m]
+        self._footprint_x = _SQUARE[:, 0] * self._cube_sizes[:, None] / 2
+        self._footprint_y = _SQUARE[:, 1] * self._cube_sizes[:, None] / 2
         self._cube_geom = {n: m.geom(n).id for n in self.cube_names}
         self._cube_qpos = {n: m.jnt_qposadr[m.joint(n + "_free").id] for n in self.cube_names}
         self._weld = {n: m.equality(f"attach_{n}").id for n in self.cube_names}
@@ -462,7 +511,10 @@ class World:
         self._flange2tcp = np.linalg.inv(self._site_pose(self._flange)) @ self._site_pose(self._tcp)
         self._world2base = np.linalg.inv(self._base2world)
 
-        self._cell_centres = np.array([self.config.cell_centre(c) for c in self.config.cells])
+        self._cells = self.config.cells
+        self._cell_centres = np.array([self.config.cell_centre(c) for c in self._cells])
+        self._cell_index = {c: i for i, c in enumerate(self._cells)}
+        self._square_half = self.config.cell_square_side / 2
         self._build_checker()
         self._check_reachability()
         self.home_q = self._solve_home()
@@ -478,10 +530,8 @@ class World:
         return T
 
     def _build_checker(self) -> None:
-        """The checker model's contact filters: every robot geom (and the held-cube proxy)
-        against the cubes' convex hulls, with a margin; MuJoCo's midphase is off, since it
-        bounds bodies by boxes fixed at compile time that miss the margins set here. The table
-        is checked apart (``_check_config``)."""
+        """Which checker geoms are the robot's (and which of them are rigid with the flange),
+        and where the table's top is; ``_check_config`` measures them against the cubes."""
         m = self._checker_source
         if m.ngeom != self.model.ngeom:
             raise SimError("checker model differs from the physics model in its geoms")
@@ -506,23 +556,9 @@ class World:
         ):
             raise SimError("the checker needs an axis-aligned box table")
         self._table_top = float(self.data.geom_xpos[self._table, 2] + m.geom_size[self._table, 2])
-        self._hull = {n: m.geom(S.CHECKER_HULL + n).id for n in self.cube_names}
-        self._hull_ids = np.array(list(self._hull.values()), dtype=int)
-        self._cube_of_hull = {g: n for n, g in self._hull.items()}
-        env = np.zeros(m.ngeom, dtype=bool)
-        env[self._hull_ids] = True
-        self._geom_limit = np.where(self._flange_geom, LOOKAHEAD, ARM_LOOKAHEAD)
-        m.geom_contype[:] = np.where(robot, 1, 0)
-        m.geom_conaffinity[:] = np.where(env, 1, 0)
-        m.geom_margin[:] = np.where(robot, self._geom_limit, 0.0)
-        m.geom_margin[self._proxy] = LOOKAHEAD
-        m.geom_gap[:] = 0.0
-        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
         self._check_model = m
         self._check_data = mujoco.MjData(m)
         self._check_robot = robot
-        self._check_env = env
-        self._env_set = {int(g) for g in np.flatnonzero(env)}
         self._cube_geom_ids = np.array(list(self._cube_geom.values()), dtype=int)
         self._cubes_top = -np.inf
         self._zone_half = self.cell_square_side / 2 + 0.005
@@ -602,7 +638,8 @@ class World:
 
     def cell_centre(self, cell: Cell) -> np.ndarray:
         """World XY of a cell centre, offsets included, shape (2,) [m]."""
-        return self.config.cell_centre(cell)
+        i = self._cell_index.get(cell)
+        return self.config.cell_centre(cell) if i is None else self._cell_centres[i].copy()
 
     @property
     def cell_square_side(self) -> float:
@@ -682,24 +719,23 @@ class World:
         mats = d.xmat[bodies]  # (k, 9)
         yaws = fold_yaw(np.arctan2(mats[:, 3], mats[:, 0]))
         c, s = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
-        half_sides = self._cube_sizes[:, None] / 2
-        lx, ly = _SQUARE[:, 0] * half_sides, _SQUARE[:, 1] * half_sides  # (k, 4)
+        lx, ly = self._footprint_x, self._footprint_y  # (k, 4)
         corners = np.stack([pos[:, :1] + c * lx - s * ly, pos[:, 1:2] + s * lx + c * ly], axis=2)
         quats = np.array(d.xquat[bodies])
         cubes: dict[str, CubePose] = {}
-        for i, name in enumerate(self.cube_names):
+        for i, (name, yaw) in enumerate(zip(self.cube_names, yaws.tolist(), strict=True)):
             spec = self._cube_specs[name]
             cubes[name] = CubePose(
                 pos=pos[i],
-                yaw=float(yaws[i]),
+                yaw=yaw,
                 size=spec.size,
                 height=spec.height,
                 corners=corners[i],
                 quat=quats[i],
             )
-        occupancy: dict[Cell, str | None] = {c: None for c in self.config.cells}
+        occupancy: dict[Cell, str | None] = dict.fromkeys(self._cells)
         partial: list[tuple[str, Cell]] = []
-        half = self.cell_square_side / 2
+        half = self._square_half
         centres = self._cell_centres  # (m, 2)
         # cubes on the table (not held, not lifted or lying on another cube)
         on_table = pos[:, 2] - self._cube_heights / 2 <= self.table_height + 0.005
@@ -713,7 +749,7 @@ class World:
         near = ((lo[:, None] < centres + half) & (hi[:, None] > centres - half)).all(axis=2)
         for j, i_cell in zip(*np.nonzero(inside | near), strict=True):
             name = self.cube_names[idx[j]]
-            cell = self.config.cells[i_cell]
+            cell = self._cells[i_cell]
             if inside[j, i_cell]:
                 occupancy[cell] = name
             elif self._overlaps_square(corners[idx[j]], centres[i_cell], half):
@@ -772,12 +808,13 @@ class World:
 
     def _set_proxy(self, held: str | None) -> None:
         m = self._check_model
-        hulls = self._hull_ids
-        keep = np.ones(len(hulls), dtype=bool)
+        keep = np.ones(len(self.cube_names), dtype=bool)
         if held is not None:
             keep[self.cube_names.index(held)] = False
-        m.geom_conaffinity[hulls] = keep
         self._env_cubes = self._cube_geom_ids[keep]
+        self._env_cube_col = {
+            self.cube_names[k]: j for j, k in enumerate(np.flatnonzero(keep).tolist())
+        }
         self._proxy_cube = held
         # the active robot geoms and their shape data depend only on whether a cube is held
         # (the proxy's row is refreshed below: its size changes with the cube)
@@ -788,24 +825,22 @@ class World:
             active = _ActiveGeoms.of(m, np.flatnonzero(robot), self._flange_geom, self._proxy)
             self._active_cache[held is not None] = active
         self._active = active
-        m.geom_contype[self._proxy] = held is not None
         if held is None:
             return
-        if held == self.held:
-            rel = self._current_rel(held)  # as it sits in the pads now
-        else:
-            rel = np.eye(4)  # not in the gripper yet: assume it centred at the TCP, aligned
-        spec = self._cube_specs[held]
-        # the proxy lives in the gripper base body; its pose there = base2tcp @ cube2tcp
+        # the proxy lives in the gripper base body: its pose there is the cube's as it sits in
+        # the pads now, or (not in the gripper yet) centred at the TCP and aligned with it
         d = self.data
-        base = np.eye(4)
-        base[:3, :3] = d.xmat[self._gripper_base].reshape(3, 3)
-        base[:3, 3] = d.xpos[self._gripper_base]
-        cube2base = _rigid_inv(base) @ self._site_pose(self._tcp) @ rel
-        m.geom_pos[self._proxy] = cube2base[:3, 3]
+        if held == self.held:
+            b = self._cube_body[held]
+            pos, xmat = d.xpos[b], d.xmat[b]
+        else:
+            pos, xmat = d.site_xpos[self._tcp], d.site_xmat[self._tcp]
+        base_R = d.xmat[self._gripper_base].reshape(3, 3)
+        m.geom_pos[self._proxy] = base_R.T @ (pos - d.xpos[self._gripper_base])
         quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, cube2base[:3, :3].flatten())
+        mujoco.mju_mat2Quat(quat, (base_R.T @ xmat.reshape(3, 3)).ravel())
         m.geom_quat[self._proxy] = quat
+        spec = self._cube_specs[held]
         m.geom_size[self._proxy] = [spec.size / 2, spec.size / 2, spec.height / 2]
         m.geom_rbound[self._proxy] = float(np.linalg.norm(m.geom_size[self._proxy]))
         m.geom_aabb[self._proxy] = np.concatenate([np.zeros(3), m.geom_size[self._proxy]])
@@ -833,6 +868,7 @@ class World:
         *,
         env_top: float | None = None,
         released: str | None = None,
+        hit_only: bool = False,
     ) -> _Clearance:
         """Check one configuration of the checker model.
 
@@ -842,15 +878,19 @@ class World:
         (wrist 3, gripper, held cube) and of the other arm geoms [m], exact up to
         :data:`LOOKAHEAD` and :data:`ARM_LOOKAHEAD`. With ``env_top`` (the environment's top, z
         [m]), a configuration whose geoms all lie higher than that by more than the look-ahead
-        returns those heights without the collision detector. The flange bound is capped at the
+        returns those heights without measuring pairs. The flange bound is capped at the
         edge of an allowed-contact zone plus the margin. ``floor`` is the smallest step the
         flange part may take (2m, or 2 :data:`TOUCH` where the gripper is near the table).
 
         The table counts as the half-space below its top: a geom's distance is the height of
-        its lowest point (exact over the table, a lower bound anywhere). For the cubes,
-        ``mj_collision`` reports every robot geom nearer than its margin to a cube's convex hull
-        (midphase off), and each such pair is measured with ``mj_geomDistance`` (the convex
-        collider's face clipping can report a few tenths of a millimetre too much).
+        its lowest point (exact over the table, a lower bound anywhere). For the cubes, every
+        robot geom and cube whose bounding spheres come nearer than the look-ahead is measured
+        with ``mj_geomDistance`` (GJK, exact for these convex primitives), nearest spheres
+        first, until no pair left can be nearer than the nearest found. MuJoCo's contact
+        pipeline is not used: its midphase bounds bodies with boxes fixed at compile time, and
+        its box-box collider misreports separated pairs (docs/sim.md). With ``hit_only`` only
+        the pairs that may lie inside the margin are measured (the clearances returned are then
+        mere lower bounds).
         """
         m, d = self._check_model, self._check_data
         act = self._active
@@ -859,12 +899,14 @@ class World:
         d.qpos[self._arm_qview] = q
         mujoco.mj_kinematics(m, d)
         ids = act.ids
-        h = act.heights(d, self._table_top, safety)
+        h = act.heights(d, self._table_top)
         best_f, best_a = LOOKAHEAD, ARM_LOOKAHEAD
         if env_top is not None:
             gap_f = h.flange + self._table_top - env_top
             gap_a = h.arm + self._table_top - env_top
-            if gap_f > LOOKAHEAD and gap_a > ARM_LOOKAHEAD:  # above everything
+            if (gap_f > LOOKAHEAD and gap_a > ARM_LOOKAHEAD) or (
+                hit_only and min(gap_f, gap_a) >= safety
+            ):  # above everything
                 return _Clearance(None, gap_f, gap_a, 2.0 * safety)
             best_f, best_a = max(best_f, gap_f), max(best_a, gap_a)
         floor = 2.0 * safety
@@ -883,53 +925,49 @@ class World:
                 return _Clearance((self._proxy, self._table), 0.0, 0.0, floor)
             else:
                 best_f = min(best_f, h.proxy)
-        if h.gripper < 3.0 * safety:  # the gripper may be inside the margin (below)
+        if h.gripper < 2.0 * safety + TOUCH:
+            # the gripper may be (or get) within the margin of the table in a grasp zone
+            # (below): the shortest step 2 TOUCH keeps it off the table between checks
             floor = 2.0 * TOUCH
-        if h.gripper < safety:
-            # grasping or setting down a cube, the pads may come closer than the margin to
-            # the table, not closer than TOUCH: their steps then keep TOUCH
+        if h.gripper < LOOKAHEAD:
+            # grasping or setting down a cube, the pads may come closer than the margin to the
+            # table, not closer than TOUCH: inside such a zone that pair's margin is TOUCH
             left = self._grasp_zone_left(d, pick_target, released, place_cell)
-            if h.gripper < TOUCH or left <= 0.0:
+            if left > 0.0:
+                if h.gripper < TOUCH:
+                    return _Clearance((int(ids[h.gripper_row]), self._table), 0.0, 0.0, floor)
+                zone_left = min(zone_left, left)
+                best_f = min(best_f, h.gripper + (safety - TOUCH))
+            elif h.gripper < safety:
                 return _Clearance((int(ids[h.gripper_row]), self._table), 0.0, 0.0, floor)
-            zone_left = min(zone_left, left)
-            best_f = min(best_f, h.gripper_eased)
-        else:
-            best_f = min(best_f, h.gripper)
+            else:
+                best_f = min(best_f, h.gripper)
         # -- the cubes
         if not self._env_cubes.size or h.lowest + self._table_top > self._cubes_top + ARM_LOOKAHEAD:
             return _Clearance(None, min(best_f, zone_left + safety), best_a, floor)
         # cubes the gripper may touch while the TCP is near them: the pick target (closing
-        # around it) and the cube just released (the open gripper surrounds it) leave the
-        # collision detector while the TCP is inside their zone
-        allowed = []
+        # around it) and the cube just released (the open gripper surrounds it) are skipped
+        # while the TCP is inside their zone
+        cubes = self._env_cubes
+        skip = np.zeros(len(cubes), dtype=np.bool_)
         for name in (pick_target, released):
-            if name is not None and name != self._proxy_cube:
-                off = self._tip_offset(d, name)
+            j = self._env_cube_col.get(name) if name is not None else None
+            if j is not None:
+                off = self._tip_offset(d, name)  # type: ignore[arg-type]
                 if off < PICK_ZONE:
                     zone_left = min(zone_left, PICK_ZONE - off)
-                    allowed.append(self._hull[name])
-        if allowed:
-            m.geom_conaffinity[allowed] = 0
-            mujoco.mj_collision(m, d)
-            m.geom_conaffinity[allowed] = 1
-        else:
-            mujoco.mj_collision(m, d)
-        n = d.ncon
-        con = d.contact
-        g1s, g2s = con.geom1[:n].tolist(), con.geom2[:n].tolist()
-        hulls, flange_geom = self._cube_of_hull, self._flange_geom
-        measured: set[tuple[int, int]] = set()
-        for i in range(n):
-            a, b = g1s[i], g2s[i]
-            if a in hulls:
-                a, b = b, a
-            if (a, b) in measured:
-                continue
-            measured.add((a, b))
-            fl = bool(flange_geom[a])
-            dist = mujoco.mj_geomDistance(m, d, a, b, best_f if fl else best_a, None)
+                    skip[j] = True
+        limit = np.full(len(ids), safety) if hit_only else act.limit
+        rows, cols, lower = _sphere_pairs(d.geom_xpos, m.geom_rbound, ids, limit, cubes, skip)
+        flange = act.flange
+        for r, c, lb in zip(rows.tolist(), cols.tolist(), lower.tolist(), strict=True):
+            fl = flange[r]
+            if lb >= (best_f if fl else best_a):
+                continue  # no nearer than the nearest pair found
+            g, e = int(ids[r]), int(cubes[c])
+            dist = mujoco.mj_geomDistance(m, d, g, e, best_f if fl else best_a, None)
             if dist < safety:
-                return _Clearance((a, b), 0.0, 0.0, floor)
+                return _Clearance((g, e), 0.0, 0.0, floor)
             if fl:
                 best_f = min(best_f, dist)
             else:
@@ -970,7 +1008,8 @@ class World:
         if self._lift_xy is not None:
             left = half - float(np.abs(xy - self._lift_xy).max())
         if place_cell is not None:
-            left = max(left, half - float(np.abs(xy - self.cell_centre(place_cell)).max()))
+            centre = self._cell_centres[self._cell_index[place_cell]]
+            left = max(left, half - float(np.abs(xy - centre).max()))
         return left
 
     @staticmethod
@@ -1075,8 +1114,8 @@ class World:
             qs, self._flange2tcp, SWEEP_EXTENT, self._flange_extent(qs[0])
         )
         assert rigid is not None
-        cum_arm = [0.0, *itertools.accumulate(whole.tolist())]
-        cum_flange = [0.0, *itertools.accumulate(np.minimum(whole, rigid).tolist())]
+        cum_arm = [0.0, *np.cumsum(whole).tolist()]
+        cum_flange = [0.0, *np.cumsum(np.minimum(whole, rigid)).tolist()]
         top = max(self._table_top, self._cubes_top)
         safety = self.settings.sweep_margin
         last = float(len(qs) - 1)
@@ -1110,12 +1149,14 @@ class World:
                 self._advance_along(cum_flange, u, reach_f),
                 self._advance_along(cum_arm, u, reach_a),
             )
-            # Twice as far is safe too when the far end's clearance covers the rest: every
-            # point between is then within c - m of motion of one end or the other.
+            # Further is safe too when the far end's clearance covers the rest: every point
+            # between is then within c - m of motion of one end or the other. FAR times the
+            # safe step is tried (it fails only where the clearance halves).
             far = min(
-                self._advance_along(cum_flange, u, 2.0 * reach_f),
-                self._advance_along(cum_arm, u, 2.0 * reach_a),
+                self._advance_along(cum_flange, u, FAR * reach_f),
+                self._advance_along(cum_arm, u, FAR * reach_a),
             )
+            # (tried where the clearance is not shrinking: approaching, the far end fails)
             if far > safe:
                 there, i = check(far)
                 if there.hit is None:
@@ -1141,12 +1182,10 @@ class World:
         assert act is not None
         d.qpos[self._arm_qview] = q
         mujoco.mj_kinematics(m, d)
-        ids = act.ids[act.i_flange_all]
-        rel = d.geom_xpos[ids] - d.site_xpos[self._tcp]
-        axis = d.site_xmat[self._flange].reshape(3, 3)[:, 2]
-        radial = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)
-        rb = m.geom_rbound[ids]
-        return float((radial + rb).max()), float((np.linalg.norm(rel, axis=1) + rb).max())
+        return _extent_kernel(
+            d.geom_xpos, m.geom_rbound, act.ids[act.i_flange_all], d.site_xpos[self._tcp],
+            d.site_xmat[self._flange].reshape(3, 3)[:, 2].copy(),
+        )  # fmt: skip
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
@@ -1177,7 +1216,7 @@ class World:
             return False
         self._lift_xy = self._grasp_xy if held is not None and held == self.held else None
         top = max(self._table_top, self._cubes_top)
-        return self._check_config(q, None, place_cell, env_top=top).hit is None
+        return self._check_config(q, None, place_cell, env_top=top, hit_only=True).hit is None
 
     # -- execution ----------------------------------------------------------------------------
 
@@ -1559,6 +1598,9 @@ SWEEP_EXTENT = 0.09
 # and the arm links' (further from everything, with a looser motion bound) [m].
 LOOKAHEAD = 0.05
 ARM_LOOKAHEAD = 0.15
+# The validation tries a step FAR times the one-sided safe one (kept if both ends' clearances
+# cover it); 1.5 took the fewest checks on the 8-move comparison tasks (2: 16, 1.3: 13, 1.5: 12)
+FAR = 1.5
 # Closest the gripper may come to the table while it grasps or sets down a cube (inside the
 # margin: closed on a cube standing on the table, the 2F-85's pads are 3.9 mm above it) [m].
 TOUCH = 0.001

@@ -128,7 +128,7 @@ def vertex_segments(
 
 def marked_boundaries(segments: np.ndarray, n_segments: int = 21) -> tuple[int, ...]:
     """Boundaries b − 1 and b for every occupied segment b in 2..n_segments − 1 (sorted)."""
-    occupied = {int(b) for b in np.unique(segments) if 2 <= b <= n_segments - 1}
+    occupied = {b for b in np.ravel(segments).tolist() if 2 <= b <= n_segments - 1}
     return tuple(sorted({m for b in occupied for m in (b - 1, b)}))
 
 
@@ -185,7 +185,8 @@ def encode_place(
         )
     else:
         segs = np.zeros((0, 4), dtype=int)
-    per_cube = {name: marked_boundaries(segs[i], cfg.n_segments) for i, name in enumerate(names)}
+    rows = segs.tolist()
+    per_cube = {name: marked_boundaries(rows[i], cfg.n_segments) for i, name in enumerate(names)}
     obstacles = tuple(name for name, m in per_cube.items() if m)
     marked = tuple(sorted({b for m in per_cube.values() for b in m}))
     if marked:
