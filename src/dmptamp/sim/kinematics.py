@@ -361,43 +361,83 @@ def select_branch(
         ``(qs, i_failed, message)``: the joint trajectory (n, 6) or None, and on failure the index
         of the first waypoint that no branch could pass.
     """
-    n, nb = qs_all.shape[:2]
-    two_pi = 2 * np.pi
-    # Unwrap (as np.unwrap: each step by the whole turns that bring it into [-π, π]) and shift
-    # by whole turns to start nearest q_start, in one sum of turns per waypoint.
-    dq = np.diff(qs_all, axis=0)  # (n - 1, b, 6)
-    wraps = np.rint(dq / two_pi)
-    turns = np.empty_like(qs_all)
-    turns[0] = np.rint((q_start[None, :] - qs_all[0]) / two_pi)
-    np.subtract(turns[0], np.cumsum(wraps, axis=0), out=turns[1:])
-    un = qs_all + two_pi * turns
-    lo, hi = limits[:, 0], limits[:, 1]
-    # Shift a joint by one turn if that brings the whole branch inside its limits (decided on
-    # each joint's range along the path: adding a constant keeps the order of floats).
-    mn, mx = un.min(axis=0), un.max(axis=0)  # (b, 6)
-    out = (mn < lo) | (mx > hi)
-    if out.any():
-        for shift in (two_pi, -two_pi):
-            fix = out & (mn + shift >= lo) & (mx + shift <= hi)
-            if fix.any():
-                un = un + np.where(fix, shift, 0.0)[None]
-                mn, mx = un.min(axis=0), un.max(axis=0)
-                out = (mn < lo) | (mx > hi)
-    # steps between waypoints: the unwrapped differences (the shifts are constant per joint)
-    small = np.abs(dq - two_pi * wraps) <= max_step  # (n - 1, b, 6)
-    full = ok.all(axis=0) & ~out.any(axis=-1) & small.all(axis=(0, 2))
-    if not full.any():
-        within = ((un >= lo) & (un <= hi)).all(axis=-1)  # (n, b)
-        step_ok = np.ones((n, nb), dtype=bool)
-        step_ok[1:] = small.all(axis=-1)
-        good = ok & within & step_ok
-        # The failing waypoint is the furthest that any branch reaches.
-        i_failed = int(np.argmax(~good, axis=0).max())
+    lo = np.ascontiguousarray(limits[:, 0], dtype=float)
+    hi = np.ascontiguousarray(limits[:, 1], dtype=float)
+    un, b, i_failed = _select_kernel(
+        np.ascontiguousarray(qs_all, dtype=float),
+        np.ascontiguousarray(ok, dtype=np.bool_),
+        np.ascontiguousarray(q_start, dtype=float),
+        lo,
+        hi,
+        float(max_step),
+    )
+    if b < 0:
         return None, i_failed, f"no continuous IK branch beyond waypoint {i_failed}"
-    dist = np.linalg.norm(un[0] - q_start[None, :], axis=-1)
-    dist = np.where(full, dist, np.inf)
-    b = int(np.argmin(dist))
     return un[:, b, :], None, ""
+
+
+@numba.njit(cache=True)
+def _select_kernel(
+    qs_all: np.ndarray,
+    ok: np.ndarray,
+    q_start: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    max_step: float,
+) -> tuple[np.ndarray, int, int]:  # pragma: no cover - compiled (tests call it through numba)
+    """:func:`select_branch` as loops (numba): the unwrapped branches, the chosen one (-1 if
+    none) and, on failure, the furthest waypoint any branch reaches."""
+    n, nb = qs_all.shape[0], qs_all.shape[1]
+    two_pi = 2.0 * math.pi
+    un = np.empty_like(qs_all)
+    best, best_dist = -1, np.inf
+    i_failed = 0
+    for b in range(nb):
+        feasible = True
+        step_fail = n  # first waypoint whose step from the previous one is too large
+        for j in range(6):
+            # unwrap (as np.unwrap: each step by the whole turns that bring it into [-π, π]),
+            # starting by the whole turns nearest q_start
+            un[0, b, j] = qs_all[0, b, j] + two_pi * np.rint(
+                (q_start[j] - qs_all[0, b, j]) / two_pi
+            )
+            mn = mx = un[0, b, j]
+            for i in range(1, n):
+                dq = qs_all[i, b, j] - qs_all[i - 1, b, j]
+                step = dq - two_pi * np.rint(dq / two_pi)
+                un[i, b, j] = un[i - 1, b, j] + step
+                mn, mx = min(mn, un[i, b, j]), max(mx, un[i, b, j])
+                if abs(step) > max_step:
+                    step_fail = min(step_fail, i)
+            # shift by one turn if that brings the whole branch inside the joint's limits
+            if mn < lo[j] or mx > hi[j]:
+                for shift in (two_pi, -two_pi):
+                    if mn + shift >= lo[j] and mx + shift <= hi[j]:
+                        for i in range(n):
+                            un[i, b, j] += shift
+                        mn, mx = mn + shift, mx + shift
+                        break
+            if mn < lo[j] or mx > hi[j]:
+                feasible = False
+        reach = n  # first waypoint of this branch that is missing, out of limits or a jump
+        for i in range(n):
+            good = ok[i, b] and i < step_fail
+            for j in range(6):
+                good = good and lo[j] <= un[i, b, j] <= hi[j]
+            if not good:
+                reach = i
+                break
+        if reach < n:
+            feasible = False
+        if feasible:
+            dist = 0.0
+            for j in range(6):
+                dist += (un[0, b, j] - q_start[j]) ** 2
+            if dist < best_dist:
+                best, best_dist = b, dist
+        else:
+            i_failed = max(i_failed, reach if reach < n else 0)
+    return un, best, i_failed
 
 
 def ur5e_ik_path(
