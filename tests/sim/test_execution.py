@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -120,3 +121,47 @@ def test_render_and_record(world: World, tmp_path: Path) -> None:
         world.grasp()
     assert len(rec.frames) >= 4
     assert (tmp_path / "clip.mp4").stat().st_size > 0
+
+
+def _polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Separating-axis test of two convex quadrilaterals (corners in order), touching = apart."""
+    for poly in (a, b):
+        for k in range(4):
+            e = poly[(k + 1) % 4] - poly[k]
+            axis = np.array([-e[1], e[0]])
+            pa, pb = a @ axis, b @ axis
+            if pa.max() <= pb.min() or pb.max() <= pa.min():
+                return False
+    return True
+
+
+def test_occupancy_and_partial_overlaps_match_a_reference() -> None:
+    world = World()
+    rng = np.random.default_rng(11)
+    half = world.cell_square_side / 2
+    m, d = world.model, world.data
+    seen_inside = seen_partial = 0
+    for trial in range(30):
+        # shift and turn every cube at random on the table, then read the symbolic state
+        for name in world.cube_names:
+            adr = world._cube_qpos[name]
+            d.qpos[adr : adr + 2] += rng.uniform(-0.03, 0.03, 2) * (trial % 3 > 0)
+            yaw = rng.uniform(-np.pi, np.pi) * (trial % 3 > 0)
+            d.qpos[adr + 3 : adr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        mujoco.mj_kinematics(m, d)
+        obs = world.observe()
+        for cell in world.config.cells:
+            c = world.cell_centre(cell)
+            square = c + half * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+            inside = [n for n, p in obs.cubes.items() if (np.abs(p.corners - c) <= half).all()]
+            assert obs.occupancy[cell] == (inside[-1] if inside else None)
+            seen_inside += bool(inside)
+            for n, p in obs.cubes.items():
+                want = not (np.abs(p.corners - c) <= half).all() and _polygons_overlap(
+                    p.corners, square
+                )
+                assert ((n, cell) in obs.partial) == want
+                seen_partial += want
+        # reset for the next draw
+        world._reset_to_home()
+    assert seen_inside > 0 and seen_partial > 0

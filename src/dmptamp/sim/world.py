@@ -26,7 +26,7 @@ import numpy as np
 
 from dmptamp.errors import Registry, SceneError, SimError
 from dmptamp.sim import scene as S
-from dmptamp.sim.config import Cell, SceneConfig, SimSettings, footprint
+from dmptamp.sim.config import Cell, SceneConfig, SimSettings
 from dmptamp.sim.kinematics import path_sweep_bounds, ur5e_ik_all, ur5e_ik_path
 
 log = logging.getLogger(__name__)
@@ -330,6 +330,68 @@ class _ActiveGeoms:
                 self.i_gripper, self.i_proxy, table_top,
             )
         )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _occupancy_kernel(
+    pos: np.ndarray,
+    xmat: np.ndarray,
+    fx: np.ndarray,
+    fy: np.ndarray,
+    heights: np.ndarray,
+    held: int,
+    centres: np.ndarray,
+    half: float,
+    on_table: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The symbolic state of SPEC §8.5 from the cube poses: each cube's yaw (folded into
+    [-π/4, π/4)) and footprint corners, each cell's occupant (a cube standing on the table with
+    all four corners inside the cell's square, or -1), and the (cube, cell) pairs of partial
+    overlaps (separating-axis test of the two squares)."""
+    k, m = pos.shape[0], centres.shape[0]
+    yaws = np.empty(k)
+    corners = np.empty((k, 4, 2))
+    occupant = np.full(m, -1, dtype=np.int64)
+    overlaps = np.empty((k * m, 2), dtype=np.int64)
+    n_over = 0
+    quarter = math.pi / 2
+    for i in range(k):
+        yaw = (math.atan2(xmat[i, 3], xmat[i, 0]) + math.pi / 4) % quarter - math.pi / 4
+        yaws[i] = yaw
+        c, s = math.cos(yaw), math.sin(yaw)
+        for v in range(4):
+            corners[i, v, 0] = pos[i, 0] + c * fx[i, v] - s * fy[i, v]
+            corners[i, v, 1] = pos[i, 1] + s * fx[i, v] + c * fy[i, v]
+        # on the table: not held, not lifted, not lying on another cube
+        if i == held or pos[i, 2] - heights[i] / 2 > on_table:
+            continue
+        lo_x, hi_x = corners[i, :, 0].min(), corners[i, :, 0].max()
+        lo_y, hi_y = corners[i, :, 1].min(), corners[i, :, 1].max()
+        for j in range(m):
+            cx, cy = centres[j, 0], centres[j, 1]
+            if lo_x >= cx - half and hi_x <= cx + half and lo_y >= cy - half and hi_y <= cy + half:
+                occupant[j] = i
+                continue
+            box_x = lo_x < cx + half and hi_x > cx - half
+            if not (box_x and lo_y < cy + half and hi_y > cy - half):
+                continue  # the footprint's box misses the square
+            # the square's axes passed; the footprint's own axes decide
+            separated = False
+            for ax, ay in ((c, s), (-s, c)):
+                a_lo, a_hi = np.inf, -np.inf
+                for v in range(4):
+                    t = corners[i, v, 0] * ax + corners[i, v, 1] * ay
+                    a_lo, a_hi = min(a_lo, t), max(a_hi, t)
+                b_lo, b_hi = np.inf, -np.inf
+                for sx, sy in ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)):
+                    t = (cx + sx * half) * ax + (cy + sy * half) * ay
+                    b_lo, b_hi = min(b_lo, t), max(b_hi, t)
+                if a_hi <= b_lo or b_hi <= a_lo:
+                    separated = True
+            if not separated:
+                overlaps[n_over, 0], overlaps[n_over, 1] = i, j
+                n_over += 1
+    return yaws, corners, occupant, overlaps[:n_over]
 
 
 @numba.njit(cache=True)
@@ -716,11 +778,11 @@ class World:
         d = self.data
         bodies = self._cube_bodies
         pos = np.array(d.xpos[bodies])  # (k, 3)
-        mats = d.xmat[bodies]  # (k, 9)
-        yaws = fold_yaw(np.arctan2(mats[:, 3], mats[:, 0]))
-        c, s = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
-        lx, ly = self._footprint_x, self._footprint_y  # (k, 4)
-        corners = np.stack([pos[:, :1] + c * lx - s * ly, pos[:, 1:2] + s * lx + c * ly], axis=2)
+        held = -1 if self.held is None else self.cube_names.index(self.held)
+        yaws, corners, occupant, overlaps = _occupancy_kernel(
+            pos, d.xmat[bodies], self._footprint_x, self._footprint_y, self._cube_heights,
+            held, self._cell_centres, self._square_half, self.table_height + 0.005,
+        )  # fmt: skip
         quats = np.array(d.xquat[bodies])
         cubes: dict[str, CubePose] = {}
         for i, (name, yaw) in enumerate(zip(self.cube_names, yaws.tolist(), strict=True)):
@@ -733,48 +795,20 @@ class World:
                 corners=corners[i],
                 quat=quats[i],
             )
-        occupancy: dict[Cell, str | None] = dict.fromkeys(self._cells)
-        partial: list[tuple[str, Cell]] = []
-        half = self._square_half
-        centres = self._cell_centres  # (m, 2)
-        # cubes on the table (not held, not lifted or lying on another cube)
-        on_table = pos[:, 2] - self._cube_heights / 2 <= self.table_height + 0.005
-        if self.held is not None:
-            on_table[self.cube_names.index(self.held)] = False
-        idx = np.flatnonzero(on_table)
-        off = np.abs(corners[idx, None, :, :] - centres[None, :, None, :])  # (k', m, 4, 2)
-        inside = (off <= half).all(axis=(2, 3))  # (k', m)
-        # squares whose axis-aligned box the footprint's box touches: candidates for overlap
-        lo, hi = corners[idx].min(axis=1), corners[idx].max(axis=1)  # (k', 2)
-        near = ((lo[:, None] < centres + half) & (hi[:, None] > centres - half)).all(axis=2)
-        for j, i_cell in zip(*np.nonzero(inside | near), strict=True):
-            name = self.cube_names[idx[j]]
-            cell = self._cells[i_cell]
-            if inside[j, i_cell]:
-                occupancy[cell] = name
-            elif self._overlaps_square(corners[idx[j]], centres[i_cell], half):
-                partial.append((name, cell))
+        names = self.cube_names
+        occupancy: dict[Cell, str | None] = {
+            cell: (names[k] if k >= 0 else None)
+            for cell, k in zip(self._cells, occupant.tolist(), strict=True)
+        }
+        partial = tuple((names[k], self._cells[c]) for k, c in overlaps.tolist())
         return Observation(
             cubes=cubes,
             tip=self.tip_position(),
             q=self.q,
             held=self.held,
             occupancy=occupancy,
-            partial=tuple(partial),
+            partial=partial,
         )
-
-    @staticmethod
-    def _overlaps_square(corners: np.ndarray, centre: np.ndarray, half: float) -> bool:
-        sq = footprint(centre, 0.0, 2 * half)
-        axes = [np.array([1.0, 0.0]), np.array([0.0, 1.0])]
-        e = corners[1] - corners[0]
-        e = e / np.linalg.norm(e)
-        axes += [e, np.array([-e[1], e[0]])]
-        for ax in axes:
-            a, b = corners @ ax, sq @ ax
-            if a.max() <= b.min() or b.max() <= a.min():
-                return False
-        return True
 
     # -- kinematics ---------------------------------------------------------------------------
 

@@ -24,6 +24,7 @@ compute is the sum of every stage except ``execute``; task planning is the plann
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 import time
@@ -101,6 +102,14 @@ def min_jerk_line(start: np.ndarray, goal: np.ndarray, n_steps: int = 200) -> np
     sigma = np.linspace(0.0, 1.0, n_steps)[:, None]
     blend = 10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5
     return np.asarray(start, float) + blend * (np.asarray(goal, float) - np.asarray(start, float))
+
+
+@functools.lru_cache(maxsize=8)
+def _ramp(n: int) -> np.ndarray:
+    """``linspace(0, 1, n)``, read-only (interpolates a movement's yaw)."""
+    out = np.linspace(0.0, 1.0, n)
+    out.flags.writeable = False
+    return out
 
 
 def grasp_yaw(cube_yaw: float) -> float:
@@ -238,7 +247,7 @@ class DmpTampSolver:
                 with timer("rollout"):
                     ys = np.asarray(self.policy.rollout(rc, rl, start, goal, theta=theta).ys)
                 record.clipped = record.clipped or clipped
-            yaw_path = np.linspace(yaws[0], yaws[1], len(ys))
+            yaw_path = yaws[0] + (yaws[1] - yaws[0]) * _ramp(len(ys))
             with timer("ik"):
                 ik = world.ik(ys, yaw_path, q_start=q_start)
             tried: dict[str, Any] = {"inputs": list(shape[:2]) if shape else None}
@@ -303,11 +312,12 @@ class DmpTampSolver:
             l_d=l_d,
         )
         # the cube just placed, if the open gripper still surrounds it
+        x, y = float(start[0]), float(start[1])
         released = next(
             (
                 name
                 for name, p in obs.cubes.items()
-                if name != cube and np.hypot(*(p.pos[:2] - start[:2])) < RELEASE_ZONE
+                if name != cube and math.hypot(p.pos[0] - x, p.pos[1] - y) < RELEASE_ZONE
             ),
             None,
         )
