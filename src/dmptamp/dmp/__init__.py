@@ -35,7 +35,12 @@ from dmptamp.dmp.formulations import (
     get_formulation,
     integrate,
 )
-from dmptamp.dmp.rotodilatation import MIN_HORIZONTAL_DISTANCE, height_shear, roto_dilatation
+from dmptamp.dmp.rotodilatation import (
+    MIN_HORIZONTAL_DISTANCE,
+    height_shear,
+    roto_dilatation,
+    shear_positions,
+)
 from dmptamp.dmp.trajectory import Trajectory
 
 __all__ = [
@@ -54,4 +59,5 @@ __all__ = [
     "integrate",
     "minimum_jerk_demo",
     "roto_dilatation",
+    "shear_positions",
 ]

@@ -323,13 +323,32 @@ class DMP:
         Returns:
             The trajectory (ys of shape (n_steps, 3)).
         """
+        out = self._stacked @ self._coeffs(start, goal, weights, rotation)
+        n = self.n_steps
+        return Trajectory(self.ts, out[:n], out[n : 2 * n], out[2 * n :])
+
+    def positions(
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        weights: np.ndarray,
+        rotation: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The positions of :meth:`rollout` alone, shape (n_steps, 3): the first block of the
+        linear map."""
+        out: np.ndarray = self._stacked[: self.n_steps] @ self._coeffs(
+            start, goal, weights, rotation
+        )
+        return out
+
+    def _coeffs(
+        self, start: np.ndarray, goal: np.ndarray, weights: np.ndarray, rotation: np.ndarray | None
+    ) -> np.ndarray:
         coeffs = np.empty((self.n_basis + 2, 3))
         coeffs[0] = start
         coeffs[1] = goal
         coeffs[2:] = weights.T if rotation is None else weights.T @ rotation.T
-        out = self._stacked @ coeffs
-        n = self.n_steps
-        return Trajectory(self.ts, out[:n], out[n : 2 * n], out[2 * n :])
+        return coeffs
 
     def rollout_batch(
         self,

@@ -72,17 +72,34 @@ def height_shear(traj: Trajectory, start: np.ndarray, goal: np.ndarray) -> Traje
     Returns:
         The sheared trajectory (the input itself if the heights are equal).
     """
-    dz = float(goal[2] - start[2])
-    if dz == 0.0:
+    shear = _shear(start, goal)
+    if shear is None:
         return traj
-    delta = np.asarray(goal[:2], float) - np.asarray(start[:2], float)
-    length = math.hypot(float(delta[0]), float(delta[1]))
-    if length < MIN_HORIZONTAL_DISTANCE:
-        raise DMPError(f"start and goal must differ horizontally (distance {length:.3g} m)")
-    e = delta / length
-    k = dz / length
+    e, k = shear
     ys, yds, ydds = traj.ys.copy(), traj.yds.copy(), traj.ydds.copy()
     ys[:, 2] += k * ((traj.ys[:, :2] - start[:2]) @ e)
     yds[:, 2] += k * (traj.yds[:, :2] @ e)
     ydds[:, 2] += k * (traj.ydds[:, :2] @ e)
     return Trajectory(traj.ts, ys, yds, ydds)
+
+
+def shear_positions(ys: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """:func:`height_shear` of positions alone, shape (n, 3) [m] (a new array)."""
+    out = np.array(ys, dtype=float)
+    shear = _shear(start, goal)
+    if shear is not None:
+        e, k = shear
+        out[:, 2] += k * ((out[:, :2] - start[:2]) @ e)
+    return out
+
+
+def _shear(start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The shear's horizontal direction e and slope k, or None for equal heights."""
+    dz = float(goal[2] - start[2])
+    if dz == 0.0:
+        return None
+    delta = np.asarray(goal[:2], float) - np.asarray(start[:2], float)
+    length = math.hypot(float(delta[0]), float(delta[1]))
+    if length < MIN_HORIZONTAL_DISTANCE:
+        raise DMPError(f"start and goal must differ horizontally (distance {length:.3g} m)")
+    return delta / length, dz / length

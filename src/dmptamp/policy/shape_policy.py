@@ -27,6 +27,7 @@ from dmptamp.dmp import (
     height_shear,
     minimum_jerk_demo,
     roto_dilatation,
+    shear_positions,
 )
 from dmptamp.errors import ArtifactError, DmpTampError, InputError, PolicyError
 from dmptamp.io import (
@@ -241,6 +242,33 @@ class ShapePolicy:
         Raises:
             PolicyInputError: r_c out of range, r_L untrained, or start == goal horizontally.
         """
+        start, goal, weights, rotation = self._prepare(rc, rl, start, goal, theta)
+        if goal[2] == start[2]:
+            return self.dmp.rollout(start, goal, weights, rotation)
+        level = np.array([goal[0], goal[1], start[2]])
+        return height_shear(self.dmp.rollout(start, level, weights, rotation), start, goal)
+
+    def path(
+        self,
+        rc: float,
+        rl: float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        *,
+        theta: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The waypoints of :meth:`rollout` alone, shape (n_steps, 3) [m] (no velocities or
+        accelerations: a third of the work). Same arguments and errors."""
+        start, goal, weights, rotation = self._prepare(rc, rl, start, goal, theta)
+        if goal[2] == start[2]:
+            return self.dmp.positions(start, goal, weights, rotation)
+        level = np.array([goal[0], goal[1], start[2]])
+        return shear_positions(self.dmp.positions(start, level, weights, rotation), start, goal)
+
+    def _prepare(
+        self, rc: float, rl: float, start: np.ndarray, goal: np.ndarray, theta: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Checked start and goal, the full weight matrix and the roto-dilatation."""
         rc = float(rc)
         self._check_rc(rc)
         rl = self._check_rl(float(rl), trained_only=True)
@@ -260,12 +288,8 @@ class ShapePolicy:
         elif np.shape(theta) != (2 * self.n_basis,):
             want = (2 * self.n_basis,)
             raise PolicyInputError(f"theta must have shape {want}, got {np.shape(theta)}")
-        weights = self.full_weights(theta)
         rotation = roto_dilatation(start, goal, self._demo_start, self._demo_goal)
-        if goal[2] == start[2]:
-            return self.dmp.rollout(start, goal, weights, rotation)
-        level = np.array([goal[0], goal[1], start[2]])
-        return height_shear(self.dmp.rollout(start, level, weights, rotation), start, goal)
+        return start, goal, self.full_weights(theta), rotation
 
     # -- artifact --------------------------------------------------------------------------
     def save(self, directory: str | Path) -> None:

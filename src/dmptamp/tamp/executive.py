@@ -5,7 +5,7 @@ Follows SPEC §8 (Urbaniak 2021, Sect. 3.3, Fig. 3.6). Per movement:
 1. observe the world (tip, cube poses);
 2. encode the obstacles into the shape policy's inputs (r_c, r_L) (:mod:`dmptamp.tamp.encode`);
 3. ask the policy for the forcing weights and roll the DMP out from the tip to the goal with
-   roto-dilatation (``policy.rollout``);
+   roto-dilatation (``policy.path``, the positions of ``policy.rollout``);
 4. IK of the Cartesian path (constant top-down orientation, yaw interpolated);
 5. validate the joint trajectory for collisions; when it collides (or IK fails), try the next
    shapes (a steeper r_L, then a larger r_c) before anything moves, and record that it happened;
@@ -67,7 +67,7 @@ class ShapePolicyLike(Protocol):
 
     def predict(self, rc: float, rl: float) -> np.ndarray: ...
 
-    def rollout(
+    def path(
         self,
         rc: float,
         rl: float,
@@ -75,7 +75,7 @@ class ShapePolicyLike(Protocol):
         goal: np.ndarray,
         *,
         theta: np.ndarray | None = None,
-    ) -> Any: ...
+    ) -> np.ndarray: ...
 
 
 class _Timer:
@@ -245,7 +245,7 @@ class DmpTampSolver:
                 with timer("policy"):
                     theta = self.policy.predict(rc, rl)
                 with timer("rollout"):
-                    ys = np.asarray(self.policy.rollout(rc, rl, start, goal, theta=theta).ys)
+                    ys = self.policy.path(rc, rl, start, goal, theta=theta)
                 record.clipped = record.clipped or clipped
             yaw_path = yaws[0] + (yaws[1] - yaws[0]) * _ramp(len(ys))
             with timer("ik"):
