@@ -47,6 +47,45 @@ def test_ff_is_zero_exactly_at_goal_states() -> None:
     assert state & st.goal == st.goal and h_ff(state)[0] == 0
 
 
+def test_ff_relaxed_plans_reach_the_goal_and_agree_with_pyperplan_on_dead_ends() -> None:
+    from pyperplan.heuristics.relaxation import hFFHeuristic
+    from pyperplan.search.searchspace import make_root_node
+
+    st, grounded = _strips(3)
+    h_ff, reference = FFHeuristic(st), hFFHeuristic(grounded)
+    index = {f: i for i, f in enumerate(st.fact_names)}
+    rng = np.random.default_rng(0)
+    state, n_states = st.init, 0
+    for _ in range(60):
+        h, preferred, applicable = h_ff(state)
+        facts = frozenset(f for f, i in index.items() if state >> i & 1)
+        assert (h == float("inf")) == (reference(make_root_node(facts)) == float("inf"))
+        assert set(preferred) <= set(applicable.tolist())
+        if h < float("inf"):
+            # the relaxed plan's operators alone (deletes ignored) reach every goal fact
+            plan = _relaxed_plan(st, state)
+            assert len(plan) == h
+            reached, grew = state, True
+            while grew:
+                grew = False
+                for o in plan:
+                    if st.pre_mask[o] & reached == st.pre_mask[o] and st.add_mask[o] & ~reached:
+                        reached |= st.add_mask[o]
+                        grew = True
+            assert reached & st.goal == st.goal
+        n_states += 1
+        o = int(rng.choice(applicable))
+        state = (state & ~st.del_mask[o]) | st.add_mask[o]
+    assert n_states == 60
+
+
+def _relaxed_plan(st: StripsTask, state: int) -> list[int]:
+    from dmptamp.symbolic.strips import _ff_kernel
+
+    _, _, in_plan = _ff_kernel(st.facts_array(state), st.pre_idx, st.add_idx, st.goal_idx)
+    return np.flatnonzero(in_plan).tolist()
+
+
 @pytest.mark.parametrize("mode", ["satisficing", "optimal"])
 def test_in_process_engine_is_a_general_strips_planner(mode: str) -> None:
     res = plan_pddl(BLOCKS_DOMAIN, BLOCKS_PROBLEM, mode=mode, engine="inprocess")

@@ -1630,7 +1630,7 @@ class _Recorder:
 SWEEP_EXTENT = 0.09
 # Distance up to which the checker measures the gripper's (and held cube's) clearance exactly,
 # and the arm links' (further from everything, with a looser motion bound) [m].
-LOOKAHEAD = 0.05
+LOOKAHEAD = 0.12
 ARM_LOOKAHEAD = 0.15
 # The validation tries a step FAR times the one-sided safe one (kept if both ends' clearances
 # cover it); 1.5 took the fewest checks on the 8-move comparison tasks (2: 16, 1.3: 13, 1.5: 12)

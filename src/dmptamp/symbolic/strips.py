@@ -1,12 +1,13 @@
-"""A compact grounded STRIPS task (bitmask states, index arrays) and a vectorised FF heuristic.
+"""A compact grounded STRIPS task (bitmask states, index arrays) and a compiled FF heuristic.
 
 General STRIPS machinery, not cube-world specific: it takes any task grounded by pyperplan.
 States are Python integers (bit i = fact i holds), so successor states and duplicate detection
-are single integer operations. The FF heuristic (Hoffmann & Nebel, JAIR 2001) builds the relaxed
-planning graph layer by layer with numpy (all operators whose preconditions are reached fire at
-once), records for every fact one achiever from the layer before it first appears, and extracts
-a relaxed plan backwards from the goals; h = the relaxed plan's size, and the relaxed plan's
-operators applicable in the state are the *helpful actions* (preferred operators).
+are single integer operations. The FF heuristic (Hoffmann & Nebel, JAIR 2001) builds the
+relaxed planning graph layer by layer in a numba loop (all operators whose preconditions are
+reached fire at once), records for every fact one achiever from the layer before it first
+appears, and extracts a relaxed plan backwards from the goals; h = the relaxed plan's size,
+and the relaxed plan's operators applicable in the state are the *helpful actions* (preferred
+operators).
 
 :func:`lazy_gbfs_ff` is lazy greedy best-first search with preferred operators (Richter & Helmert,
 ICAPS 2009), as in :mod:`dmptamp.symbolic.search`, on this representation. It evaluates hFF
@@ -21,6 +22,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from dmptamp.symbolic.search import SearchOutcome, SearchResult
@@ -121,44 +123,88 @@ class FFHeuristic:
 
     def __call__(self, state: int) -> tuple[float, list[int], np.ndarray]:
         t = self.task
-        reached = t.facts_array(state)
-        applicable = np.flatnonzero(reached[t.pre_idx].all(axis=1))
-        layer = np.where(reached, 0, -1)
-        achiever = np.full(t.n_facts + 1, -1, dtype=np.intp)
-        fired = np.zeros(len(t.op_names), dtype=bool)
-        level = 0
-        ops = applicable
-        while not reached[t.goal_idx].all():
-            if level:
-                ops = np.flatnonzero(reached[t.pre_idx].all(axis=1) & ~fired)
-            if ops.size == 0:
-                return float("inf"), [], applicable
-            fired[ops] = True
-            adds = t.add_idx[ops]
-            owners = np.repeat(ops, adds.shape[1])
-            flat = adds.ravel()
-            new = ~reached[flat]
-            if not new.any():
-                return float("inf"), [], applicable
-            achiever[flat[new]] = owners[new]
-            level += 1
-            reached[flat[new]] = True
-            layer[flat[new]] = level
-        # backward extraction of a relaxed plan from the goals
-        plan: set[int] = set()
-        stack = [int(g) for g in t.goal_idx if layer[g] > 0]
-        marked = set(stack)
-        while stack:
-            op = int(achiever[stack.pop()])
-            if op in plan:
+        h, applicable, in_plan = _ff_kernel(t.facts_array(state), t.pre_idx, t.add_idx, t.goal_idx)
+        ops = np.flatnonzero(applicable)
+        if h < 0:
+            return float("inf"), [], ops
+        return float(h), np.flatnonzero(in_plan & applicable).tolist(), ops
+
+
+@numba.njit(cache=True)
+def _ff_kernel(
+    reached: np.ndarray, pre_idx: np.ndarray, add_idx: np.ndarray, goal_idx: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray]:  # pragma: no cover - compiled (tests call it)
+    """hFF as loops (numba): the relaxed plan's size (-1 for a dead end), the applicable
+    operators and the relaxed plan's operators (masks). All operators whose preconditions are
+    reached fire at once per layer; a fact's achiever is the last operator (in index order)
+    that adds it in the layer where it first appears."""
+    reached = reached.copy()
+    n_facts, n_ops = reached.shape[0], pre_idx.shape[0]
+    applicable = np.zeros(n_ops, dtype=np.bool_)
+    for o in range(n_ops):
+        ok = True
+        for p in pre_idx[o]:
+            ok = ok and reached[p]
+        applicable[o] = ok
+    layer = np.where(reached, 0, -1)
+    achiever = np.full(n_facts, -1, dtype=np.int64)
+    fired = np.zeros(n_ops, dtype=np.bool_)
+    new = np.empty(n_facts, dtype=np.int64)
+    level = 0
+    while True:
+        done = True
+        for g in goal_idx:
+            done = done and reached[g]
+        if done:
+            break
+        n_new = 0
+        any_op = False
+        for o in range(n_ops):
+            if level == 0:
+                fire = applicable[o]
+            else:
+                fire = not fired[o]
+                for p in pre_idx[o]:
+                    fire = fire and reached[p]
+            if not fire:
                 continue
-            plan.add(op)
-            for p in t.pre_lists[op]:
-                if layer[p] > 0 and p not in marked:
-                    marked.add(p)
-                    stack.append(p)
-        app = set(applicable.tolist())
-        return float(len(plan)), [o for o in plan if o in app], applicable
+            any_op = True
+            fired[o] = True
+            for a in add_idx[o]:
+                if not reached[a]:
+                    if achiever[a] < 0 or layer[a] < 0:
+                        new[n_new] = a
+                        n_new += 1
+                        layer[a] = level + 1
+                    achiever[a] = o
+        if not any_op or n_new == 0:
+            return -1, applicable, np.zeros(n_ops, dtype=np.bool_)
+        level += 1
+        for k in range(n_new):
+            reached[new[k]] = True
+    # backward extraction of a relaxed plan from the goals
+    in_plan = np.zeros(n_ops, dtype=np.bool_)
+    marked = np.zeros(n_facts, dtype=np.bool_)
+    stack = np.empty(n_facts, dtype=np.int64)
+    top, size = 0, 0
+    for g in goal_idx:
+        if layer[g] > 0:
+            stack[top] = g
+            top += 1
+            marked[g] = True
+    while top:
+        top -= 1
+        op = achiever[stack[top]]
+        if in_plan[op]:
+            continue
+        in_plan[op] = True
+        size += 1
+        for p in pre_idx[op]:
+            if layer[p] > 0 and not marked[p]:
+                marked[p] = True
+                stack[top] = p
+                top += 1
+    return size, applicable, in_plan
 
 
 def _extract_plan(
