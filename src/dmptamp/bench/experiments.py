@@ -17,6 +17,7 @@ Results are plain data (``ExperimentResult.to_dict()`` is ``results.json``): a `
 
 from __future__ import annotations
 
+import copy
 import logging
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -285,8 +286,13 @@ def run_specs(
     progress: Callable[[int, dict[str, Any]], None] | None = None,
     settings: dict[str, Any] | None = None,
     video_fps: int = 5,
+    warm_up: bool = True,
 ) -> ExperimentResult:
     """Build each task's world, solve it and collect the records.
+
+    The first task is solved once beforehand in a world of its own and not recorded (cold
+    start: lazy imports, the first planner call, compiling or loading the numba kernels); its
+    wall time is recorded as ``cold_start_s`` in the settings.
 
     Args:
         experiment: Name for the report.
@@ -298,9 +304,16 @@ def run_specs(
         settings: Extra settings recorded in the results.
         video_fps: Frames per simulated second of the video (offscreen rendering is software
             rendering here, ~0.1-1 s per frame, so the default is low).
+        warm_up: Solve the first task once before the recorded runs.
     """
     from dmptamp.sim import World
 
+    settings = dict(settings or {})
+    if warm_up and specs:
+        spec, rng = specs[0]
+        t0 = time.perf_counter()
+        solver.solve(spec.task, World(scene_config(spec)), copy.deepcopy(rng))
+        settings["cold_start_s"] = time.perf_counter() - t0
     records = []
     for i, (spec, rng) in enumerate(specs):
         world = World(scene_config(spec))
@@ -323,7 +336,7 @@ def run_specs(
         records.append(record)
         if progress is not None:
             progress(i, record)
-    return ExperimentResult(experiment, seed, solver.name, tuple(records), dict(settings or {}))
+    return ExperimentResult(experiment, seed, solver.name, tuple(records), settings)
 
 
 def run_experiment(
