@@ -396,10 +396,18 @@ def _occupancy_kernel(
 
 @numba.njit(cache=True)
 def _extent_kernel(
-    xpos: np.ndarray, rbound: np.ndarray, ids: np.ndarray, tcp: np.ndarray, axis: np.ndarray
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    """(ρ, e) of the geoms ``ids``: their bounding spheres' furthest reach from the axis through
-    ``tcp`` along unit ``axis``, and from ``tcp`` [m]."""
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    rbound: np.ndarray,
+    size: np.ndarray,
+    ids: np.ndarray,
+    boxes: np.ndarray,
+    tcp: np.ndarray,
+    axis: np.ndarray,
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """(ρ, e) of the geoms ``ids`` (their bounding spheres' furthest reach from the axis through
+    ``tcp`` along unit ``axis``, and from ``tcp``) and the highest point of the boxes ``boxes``
+    (-inf for none) [m]."""
     rho, ext = 0.0, 0.0
     for g in ids:
         rx, ry, rz = xpos[g, 0] - tcp[0], xpos[g, 1] - tcp[1], xpos[g, 2] - tcp[2]
@@ -407,7 +415,11 @@ def _extent_kernel(
         dist_sq = rx * rx + ry * ry + rz * rz
         rho = max(rho, math.sqrt(max(dist_sq - along * along, 0.0)) + rbound[g])
         ext = max(ext, math.sqrt(dist_sq) + rbound[g])
-    return rho, ext
+    top = -np.inf
+    for g in boxes:
+        rise = abs(xmat[g, 6]) * size[g, 0] + abs(xmat[g, 7]) * size[g, 1]
+        top = max(top, xpos[g, 2] + rise + abs(xmat[g, 8]) * size[g, 2])
+    return rho, ext, top
 
 
 @numba.njit(cache=True)
@@ -1067,15 +1079,21 @@ class World:
             return qs[min(i, len(qs) - 1)], min(i, len(qs) - 1)
         return qs[i] + frac * (qs[i + 1] - qs[i]), i + 1
 
-    def _refresh_env(self) -> None:
-        """Pose the checker's cubes (after a sync) and note the top of those not held, z [m]."""
+    def _refresh_env(self, q: np.ndarray | None = None) -> tuple[float, float]:
+        """Pose the checker (after a sync; the arm at ``q`` if given), note the top of the cubes
+        not held, z [m], and return ``(ρ, e)`` of the checked flange-rigid geoms: their
+        furthest reach from the flange axis through the TCP, and from the TCP [m]."""
         m, d = self._check_model, self._check_data
+        act = self._active
+        assert act is not None
+        if q is not None:
+            d.qpos[self._arm_qview] = q
         mujoco.mj_kinematics(m, d)
-        cubes = self._env_cubes
-        self._cubes_top = -np.inf
-        if len(cubes):
-            drop = (np.abs(d.geom_xmat[cubes, 6:9]) * m.geom_size[cubes]).sum(axis=1)
-            self._cubes_top = float((d.geom_xpos[cubes, 2] + drop).max())
+        rho, ext, self._cubes_top = _extent_kernel(
+            d.geom_xpos, d.geom_xmat, m.geom_rbound, m.geom_size, act.ids[act.i_flange_all],
+            self._env_cubes, d.site_xpos[self._tcp], d.site_xmat[self._flange, 2::3].copy(),
+        )  # fmt: skip
+        return rho, ext
 
     def validate(
         self,
@@ -1132,21 +1150,18 @@ class World:
         held = self.held if held is None else held
         self._sync_checker()
         self._set_proxy(held)
-        self._refresh_env()
-        self._lift_xy = None
         self._valid_key = None
+        # one kinematics pass at the first waypoint: the cubes' top, the flange bodies' extent
+        # and, for a cube not yet in the gripper, the square it is lifted from
+        extent = self._refresh_env(qs[0])
+        self._lift_xy = None
         if held is not None and held == self.held and self._grasp_xy is not None:
             self._lift_xy = self._grasp_xy
         elif held is not None:
-            d = self._check_data
-            d.qpos[self._arm_qpos] = qs[0]
-            mujoco.mj_kinematics(self._check_model, d)
-            self._lift_xy = np.array(d.geom_xpos[self._proxy][:2])
+            self._lift_xy = np.array(self._check_data.geom_xpos[self._proxy][:2])
         # cum[i]: bounds on how far any robot point, and any flange-rigid point, has moved at
         # waypoint i [m]
-        whole, rigid = path_sweep_bounds(
-            qs, self._flange2tcp, SWEEP_EXTENT, self._flange_extent(qs[0])
-        )
+        whole, rigid = path_sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT, extent)
         assert rigid is not None
         cum_arm = [0.0, *np.cumsum(whole).tolist()]
         cum_flange = [0.0, *np.cumsum(np.minimum(whole, rigid)).tolist()]
@@ -1207,19 +1222,6 @@ class World:
                 return collision(there, i)
             u, here = safe, there
         return ValidationResult(Status.SUCCESS, n_checked=n_checked)
-
-    def _flange_extent(self, q: np.ndarray) -> tuple[float, float]:
-        """``(ρ, e)`` of the checked flange-rigid geoms at ``q``: the largest distance of any of
-        their points from the flange axis through the TCP, and from the TCP [m]."""
-        m, d = self._check_model, self._check_data
-        act = self._active
-        assert act is not None
-        d.qpos[self._arm_qview] = q
-        mujoco.mj_kinematics(m, d)
-        return _extent_kernel(
-            d.geom_xpos, m.geom_rbound, act.ids[act.i_flange_all], d.site_xpos[self._tcp],
-            d.site_xmat[self._flange].reshape(3, 3)[:, 2].copy(),
-        )  # fmt: skip
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
