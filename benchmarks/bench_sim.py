@@ -38,7 +38,7 @@ def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, in
     half-space, are the reference here."""
     import mujoco
 
-    from dmptamp.sim.world import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE
+    from dmptamp.sim.checker import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE
 
     world.validate(qs, **kwargs)  # sets up the checker (proxy, held cube) for this path
     m, d = world._check_model, world._check_data
@@ -55,7 +55,7 @@ def audit_clearance(world: World, qs: np.ndarray, kwargs: dict) -> tuple[int, in
         if got.hit is not None:
             continue
         true_f, true_a = LOOKAHEAD, ARM_LOOKAHEAD
-        grasping = world._grasp_zone_left(d, target, None, place_cell) > 0.0
+        grasping = world._grasp_zone_left(target, place_cell) > 0.0
         for g in robot:
             flange = bool(world._flange_geom[g])
             for e in [world._table, *cubes]:

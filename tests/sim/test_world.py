@@ -114,7 +114,7 @@ def test_checker_clearance_never_exceeds_the_exact_distance(world: World, held: 
     the cube boxes, and it reports a hit whenever a pair is inside the margin."""
     import mujoco
 
-    from dmptamp.sim.world import ARM_LOOKAHEAD, LOOKAHEAD
+    from dmptamp.sim.checker import ARM_LOOKAHEAD, LOOKAHEAD
 
     world._sync_checker()
     world._set_proxy(held)

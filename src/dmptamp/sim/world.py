@@ -1,13 +1,13 @@
 """The simulated world: build, observe, IK, validate, execute, grasp, release, render.
 
 One :class:`World` owns two copies of the compiled scene: the *physics* model that is stepped, and
-a *checker* copy used only for collision queries (validation and :meth:`World.is_valid`), whose
-contact filters make every robot geom collide with the table and the cubes only, with a margin.
+a *checker* copy used only for collision queries (validation and :meth:`World.is_valid`), posed
+and measured by the compiled kernels of :mod:`dmptamp.sim.checker`: every robot geom and the
+held cube against the table and the cubes, with a margin.
 """
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import copy
 import enum
@@ -25,7 +25,9 @@ import numba
 import numpy as np
 
 from dmptamp.errors import Registry, SceneError, SimError
+from dmptamp.sim import checker as C
 from dmptamp.sim import scene as S
+from dmptamp.sim.checker import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE
 from dmptamp.sim.config import Cell, SceneConfig, SimSettings
 from dmptamp.sim.kinematics import path_sweep_bounds, ur5e_ik_all, ur5e_ik_path
 
@@ -185,12 +187,6 @@ def fold_yaw(yaw: float | np.ndarray) -> Any:
 _SQUARE = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 
 
-def _cum_at(cum: list[float], u: float) -> float:
-    """The piecewise-linear cumulative bound ``cum`` (cum[i] at waypoint i) at parameter u."""
-    i = min(int(u), len(cum) - 2)
-    return cum[i] + (u - i) * (cum[i + 1] - cum[i])
-
-
 def _rigid_inv(T: np.ndarray) -> np.ndarray:
     """Inverse of a rigid transform, shape (4, 4)."""
     out = np.eye(4)
@@ -322,13 +318,15 @@ class _ActiveGeoms:
         """Re-read the size of the held-cube proxy (a box)."""
         self.half[self.i_proxy] = m.geom_size[int(self.ids[self.i_proxy])]
 
-    def heights(self, d: mujoco.MjData, table_top: float) -> _Heights:
-        """The geoms' lowest points over ``table_top`` in ``d``, summarised per part."""
-        return _Heights(
-            *_heights_kernel(
-                d.geom_xpos, d.geom_xmat, self.ids, self.half, self.radius, self.i_arm,
-                self.i_gripper, self.i_proxy, table_top,
-            )
+    @functools.cached_property
+    def rows(self) -> tuple[np.ndarray, ...]:
+        """The arrays :func:`dmptamp.sim.checker.check_config` takes (``half`` shared, so a
+        refreshed proxy size is seen)."""
+        as_int = functools.partial(np.ascontiguousarray, dtype=np.int64)
+        return (
+            as_int(self.ids), self.half, self.radius, self.limit,
+            as_int(self.flange), as_int(self.i_arm), as_int(self.i_gripper),
+            as_int(self.i_flange_all),
         )  # fmt: skip
 
 
@@ -422,81 +420,6 @@ def _extent_kernel(
     return rho, ext, top
 
 
-@numba.njit(cache=True)
-def _sphere_pairs(
-    xpos: np.ndarray,
-    rbound: np.ndarray,
-    ids: np.ndarray,
-    limit: np.ndarray,
-    cubes: np.ndarray,
-    skip: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
-    """Robot rows × cube columns whose bounding spheres come nearer than the row's look-ahead,
-    nearest first, with that lower bound on their distance [m]."""
-    n, k = ids.shape[0], cubes.shape[0]
-    rows = np.empty(n * k, dtype=np.int64)
-    cols = np.empty(n * k, dtype=np.int64)
-    lower = np.empty(n * k)
-    count = 0
-    for c in range(k):
-        if skip[c]:
-            continue
-        e = cubes[c]
-        for r in range(n):
-            g = ids[r]
-            dx, dy, dz = xpos[g, 0] - xpos[e, 0], xpos[g, 1] - xpos[e, 1], xpos[g, 2] - xpos[e, 2]
-            lb = math.sqrt(dx * dx + dy * dy + dz * dz) - rbound[g] - rbound[e]
-            if lb < limit[r]:
-                rows[count], cols[count], lower[count] = r, c, lb
-                count += 1
-    order = np.argsort(lower[:count])
-    return rows[:count][order], cols[:count][order], lower[:count][order]
-
-
-class _Heights(NamedTuple):
-    """Heights of the checked geoms' lowest points over the table top [m] (row indices into
-    :class:`_ActiveGeoms`)."""
-
-    lowest: float  # of every geom
-    flange: float  # of the flange-rigid geoms, the proxy included
-    arm: float  # of the other arm geoms
-    arm_row: int  # which
-    gripper: float  # of the flange-rigid geoms without the proxy
-    gripper_row: int  # which
-    proxy: float  # of the held-cube proxy (inf without one)
-
-
-@numba.njit(cache=True)
-def _heights_kernel(
-    xpos: np.ndarray,
-    xmat: np.ndarray,
-    ids: np.ndarray,
-    half: np.ndarray,
-    radius: np.ndarray,
-    i_arm: np.ndarray,
-    i_gripper: np.ndarray,
-    i_proxy: int,
-    top: float,
-) -> tuple[float, float, float, int, float, int, float]:  # pragma: no cover - compiled
-    n = ids.shape[0]
-    h = np.empty(n)
-    for r in range(n):
-        g = ids[r]
-        drop = abs(xmat[g, 6]) * half[r, 0] + abs(xmat[g, 7]) * half[r, 1]
-        h[r] = xpos[g, 2] - drop - abs(xmat[g, 8]) * half[r, 2] - radius[r] - top
-    arm, arm_row = np.inf, -1
-    for r in i_arm:
-        if h[r] < arm:
-            arm, arm_row = h[r], r
-    gripper, gripper_row = np.inf, -1
-    for r in i_gripper:
-        if h[r] < gripper:
-            gripper, gripper_row = h[r], r
-    proxy = h[i_proxy] if i_proxy >= 0 else np.inf
-    flange = min(gripper, proxy)
-    return min(flange, arm), flange, arm, arm_row, gripper, gripper_row, proxy
-
-
 class World:
     """A UR5e + 2F-85 in front of a grid of cubes, simulated with MuJoCo.
 
@@ -563,7 +486,8 @@ class World:
             self._cube_index[self._cube_geom[name]] = i
         self._track_err = 0.0
         self._version = 0  # bumped whenever the physics state changes
-        self._valid_key: tuple[int, str | None] | None = None
+        self._valid_key: tuple[int, str | None, Cell | None] | None = None
+        self._valid_params: tuple[np.ndarray, np.ndarray] | None = None
         self._grasp_xy: np.ndarray | None = None  # where the held cube was lifted from
         self.held: str | None = None
         self._held_rel: np.ndarray | None = None  # cube pose in the TCP frame (4x4)
@@ -631,7 +555,13 @@ class World:
             raise SimError("the checker needs an axis-aligned box table")
         self._table_top = float(self.data.geom_xpos[self._table, 2] + m.geom_size[self._table, 2])
         self._check_model = m
-        self._check_data = mujoco.MjData(m)
+        self._check_data = d = mujoco.MjData(m)
+        # what the compiled checker reads and writes (views into the MuJoCo structs)
+        self._check_views = (
+            m._address, d._address,
+            np.ascontiguousarray(self._arm_qpos, dtype=np.int64), d.qpos, d.geom_xpos,
+            d.geom_xmat, d.site_xpos, d.xpos, m.geom_rbound,
+        )  # fmt: skip
         self._check_robot = robot
         self._cube_geom_ids = np.array(list(self._cube_geom.values()), dtype=int)
         self._cubes_top = -np.inf
@@ -906,6 +836,47 @@ class World:
         body = int(m.geom_bodyid[g])
         return m.body(body).name if body else m.geom(g).name
 
+    def _kernel_params(
+        self,
+        pick_target: str | None,
+        place_cell: Cell | None,
+        released: str | None,
+        env_top: float | None,
+        hit_only: bool,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The scalars and ids :mod:`dmptamp.sim.checker` takes for the current checker set-up
+        (after ``_set_proxy``; the zones of ``self._lift_xy`` and ``place_cell``)."""
+        fp = np.zeros(C.N_FPARAMS)
+        fp[C.F_TABLE_TOP] = self._table_top
+        fp[C.F_ENV_TOP] = np.nan if env_top is None else env_top
+        fp[C.F_CUBES_TOP] = self._cubes_top
+        fp[C.F_SAFETY] = self.settings.sweep_margin
+        fp[C.F_ZONE_HALF] = self._zone_half
+        if self._lift_xy is not None:
+            fp[C.F_LIFT_X], fp[C.F_LIFT_Y] = self._lift_xy[0], self._lift_xy[1]
+            fp[C.F_HAS_LIFT] = 1.0
+        if place_cell is not None:
+            centre = self._cell_centres[self._cell_index[place_cell]]
+            fp[C.F_CELL_X], fp[C.F_CELL_Y], fp[C.F_HAS_CELL] = centre[0], centre[1], 1.0
+        fp[C.F_HIT_ONLY] = float(hit_only)
+        ip = np.full(C.N_IPARAMS, -1, dtype=np.int64)
+        ip[C.I_TCP], ip[C.I_PROXY], ip[C.I_TABLE] = self._tcp, self._proxy, self._table
+        for name, i_body, i_col in (
+            (pick_target, C.I_PICK_BODY, C.I_PICK_COL),
+            (released, C.I_RELEASED_BODY, C.I_RELEASED_COL),
+        ):
+            if name is not None:
+                ip[i_body] = self._cube_body[name]
+                ip[i_col] = self._env_cube_col.get(name, -1)
+        assert self._active is not None
+        ip[C.I_PROXY_ROW] = self._active.i_proxy
+        return fp, ip
+
+    def _kernel_args(self) -> tuple[Any, ...]:
+        """MuJoCo pointers and arrays the checker kernels read and write."""
+        assert self._active is not None
+        return (*self._check_views, self._active.rows, self._env_cubes)
+
     def _check_config(
         self,
         q: np.ndarray,
@@ -916,7 +887,7 @@ class World:
         released: str | None = None,
         hit_only: bool = False,
     ) -> _Clearance:
-        """Check one configuration of the checker model.
+        """Check one configuration of the checker model (:func:`dmptamp.sim.checker.check_config`).
 
         Returns :class:`_Clearance` ``(hit, flange, arm, floor)``: ``hit`` is the first
         robot/environment geom pair closer than the safety margin (else None); ``flange`` and
@@ -924,160 +895,23 @@ class World:
         (wrist 3, gripper, held cube) and of the other arm geoms [m], exact up to
         :data:`LOOKAHEAD` and :data:`ARM_LOOKAHEAD`. With ``env_top`` (the environment's top, z
         [m]), a configuration whose geoms all lie higher than that by more than the look-ahead
-        returns those heights without measuring pairs. The flange bound is capped at the
-        edge of an allowed-contact zone plus the margin. ``floor`` is the smallest step the
-        flange part may take (2m, or 2 :data:`TOUCH` where the gripper is near the table).
-
-        The table counts as the half-space below its top: a geom's distance is the height of
-        its lowest point (exact over the table, a lower bound anywhere). For the cubes, every
-        robot geom and cube whose bounding spheres come nearer than the look-ahead is measured
-        with ``mj_geomDistance`` (GJK, exact for these convex primitives), nearest spheres
-        first, until no pair left can be nearer than the nearest found. MuJoCo's contact
-        pipeline is not used: its midphase bounds bodies with boxes fixed at compile time, and
-        its box-box collider misreports separated pairs (docs/sim.md). With ``hit_only`` only
-        the pairs that may lie inside the margin are measured (the clearances returned are then
-        mere lower bounds).
+        returns those heights without measuring pairs. The flange bound is capped at the edge
+        of an allowed-contact zone plus the margin. ``floor`` is the smallest step the flange
+        part may take (2m, or 2 :data:`TOUCH` where the gripper is near the table). With
+        ``hit_only`` only the pairs that may lie inside the margin are measured (the clearances
+        returned are then mere lower bounds).
         """
-        m, d = self._check_model, self._check_data
-        act = self._active
-        assert act is not None
-        safety = self.settings.sweep_margin
-        d.qpos[self._arm_qview] = q
-        mujoco.mj_kinematics(m, d)
-        ids = act.ids
-        h = act.heights(d, self._table_top)
-        best_f, best_a = LOOKAHEAD, ARM_LOOKAHEAD
-        if env_top is not None:
-            gap_f = h.flange + self._table_top - env_top
-            gap_a = h.arm + self._table_top - env_top
-            if (gap_f > LOOKAHEAD and gap_a > ARM_LOOKAHEAD) or (
-                hit_only and min(gap_f, gap_a) >= safety
-            ):  # above everything
-                return _Clearance(None, gap_f, gap_a, 2.0 * safety)
-            best_f, best_a = max(best_f, gap_f), max(best_a, gap_a)
-        floor = 2.0 * safety
-        # An allowed contact stays allowed only inside its zone: the step is capped by the
-        # distance to the zone's edge (no point moves further than the bound).
-        zone_left = LOOKAHEAD
-        # -- the table
-        if h.arm < safety:
-            return _Clearance((int(ids[h.arm_row]), self._table), 0.0, 0.0, floor)
-        best_a = min(best_a, h.arm)
-        if h.proxy < LOOKAHEAD:
-            left = self._proxy_zone_left(d, place_cell)
-            if left > 0.0:  # off the table where it stood, or down in the target cell
-                zone_left = min(zone_left, left)
-            elif h.proxy < safety:
-                return _Clearance((self._proxy, self._table), 0.0, 0.0, floor)
-            else:
-                best_f = min(best_f, h.proxy)
-        if h.gripper < 2.0 * safety + TOUCH:
-            # the gripper may be (or get) within the margin of the table in a grasp zone
-            # (below): the shortest step 2 TOUCH keeps it off the table between checks
-            floor = 2.0 * TOUCH
-        if h.gripper < LOOKAHEAD:
-            # grasping or setting down a cube, the pads may come closer than the margin to the
-            # table, not closer than TOUCH: inside such a zone that pair's margin is TOUCH
-            left = self._grasp_zone_left(d, pick_target, released, place_cell)
-            if left > 0.0:
-                if h.gripper < TOUCH:
-                    return _Clearance((int(ids[h.gripper_row]), self._table), 0.0, 0.0, floor)
-                zone_left = min(zone_left, left)
-                best_f = min(best_f, h.gripper + (safety - TOUCH))
-            elif h.gripper < safety:
-                return _Clearance((int(ids[h.gripper_row]), self._table), 0.0, 0.0, floor)
-            else:
-                best_f = min(best_f, h.gripper)
-        # -- the cubes
-        if not self._env_cubes.size or h.lowest + self._table_top > self._cubes_top + ARM_LOOKAHEAD:
-            return _Clearance(None, min(best_f, zone_left + safety), best_a, floor)
-        # cubes the gripper may touch while the TCP is near them: the pick target (closing
-        # around it) and the cube just released (the open gripper surrounds it) are skipped
-        # while the TCP is inside their zone
-        cubes = self._env_cubes
-        skip = np.zeros(len(cubes), dtype=np.bool_)
-        for name in (pick_target, released):
-            j = self._env_cube_col.get(name) if name is not None else None
-            if j is not None:
-                off = self._tip_offset(d, name)  # type: ignore[arg-type]
-                if off < PICK_ZONE:
-                    zone_left = min(zone_left, PICK_ZONE - off)
-                    skip[j] = True
-        limit = np.full(len(ids), safety) if hit_only else act.limit
-        rows, cols, lower = _sphere_pairs(d.geom_xpos, m.geom_rbound, ids, limit, cubes, skip)
-        flange = act.flange
-        for r, c, lb in zip(rows.tolist(), cols.tolist(), lower.tolist(), strict=True):
-            fl = flange[r]
-            if lb >= (best_f if fl else best_a):
-                continue  # no nearer than the nearest pair found
-            g, e = int(ids[r]), int(cubes[c])
-            dist = mujoco.mj_geomDistance(m, d, g, e, best_f if fl else best_a, None)
-            if dist < safety:
-                return _Clearance((g, e), 0.0, 0.0, floor)
-            if fl:
-                best_f = min(best_f, dist)
-            else:
-                best_a = min(best_a, dist)
-        # the zone cap is a distance the TCP may move, the clearance one that keeps the margin
-        return _Clearance(None, min(best_f, zone_left + safety), best_a, floor)
-
-    def _grasp_zone_left(
-        self,
-        d: mujoco.MjData,
-        pick_target: str | None,
-        released: str | None,
-        place_cell: Cell | None,
-    ) -> float:
-        """How far the gripper is inside a zone where it grasps or sets down a cube (the TCP
-        near the pick target or the cube just released, the held cube in its lift square or
-        the target cell), or <= 0 outside every one [m]."""
-        left = -1.0
-        for name in (pick_target, released):
-            if name is not None:
-                left = max(left, PICK_ZONE - self._tip_offset(d, name))
-        if self._proxy_cube is not None:
-            left = max(left, self._proxy_zone_left(d, place_cell))
-        return left
+        fp, ip = self._kernel_params(pick_target, place_cell, released, env_top, hit_only)
+        q = np.ascontiguousarray(q, dtype=float)
+        mp, dp, *views = self._kernel_args()
+        h1, h2, c_f, c_a, floor = C.check_config(mp, dp, q, *views, fp, ip)  # type: ignore[call-arg]
+        return _Clearance(None if h1 < 0 else (int(h1), int(h2)), c_f, c_a, floor)
 
     def _tip_offset(self, d: mujoco.MjData, cube: str) -> float:
         """XY distance of the TCP from a cube's centre in ``d`` [m]."""
         tip = d.site_xpos[self._tcp]
         pos = d.xpos[self._cube_body[cube]]
         return math.hypot(tip[0] - pos[0], tip[1] - pos[1])
-
-    def _proxy_zone_left(self, d: mujoco.MjData, place_cell: Cell | None) -> float:
-        """How far the held cube's centre is inside its lift square or the target cell's square
-        (L̂ + 0.01 plus 5 mm), or <= 0 if in neither [m]."""
-        xy = d.geom_xpos[self._proxy][:2]
-        half = self._zone_half
-        left = -1.0
-        if self._lift_xy is not None:
-            left = half - float(np.abs(xy - self._lift_xy).max())
-        if place_cell is not None:
-            centre = self._cell_centres[self._cell_index[place_cell]]
-            left = max(left, half - float(np.abs(xy - centre).max()))
-        return left
-
-    @staticmethod
-    def _advance_along(cum: list[float], u: float, dist: float) -> float:
-        """The path parameter (waypoint index + fraction) ``dist`` further than ``u`` along the
-        piecewise-linear cumulative bound ``cum`` (cum[i] at waypoint i)."""
-        target = _cum_at(cum, u) + dist
-        if target >= cum[-1]:
-            return float(len(cum) - 1)
-        j = bisect.bisect_right(cum, target) - 1  # cum[j] <= target < cum[j + 1]
-        return j + (target - cum[j]) / (cum[j + 1] - cum[j])
-
-    @staticmethod
-    def _path_point(qs: np.ndarray, u: float) -> tuple[np.ndarray, int]:
-        """The configuration at path parameter ``u`` (linear in joint space between waypoints)
-        and the waypoint it is reported as: the segment's end, or the waypoint itself when
-        ``u`` falls on one."""
-        i = int(u)
-        frac = u - i
-        if frac <= 0.0 or i >= len(qs) - 1:
-            return qs[min(i, len(qs) - 1)], min(i, len(qs) - 1)
-        return qs[i] + frac * (qs[i + 1] - qs[i]), i + 1
 
     def _refresh_env(self, q: np.ndarray | None = None) -> tuple[float, float]:
         """Pose the checker (after a sync; the arm at ``q`` if given), note the top of the cubes
@@ -1163,65 +997,29 @@ class World:
         # waypoint i [m]
         whole, rigid = path_sweep_bounds(qs, self._flange2tcp, SWEEP_EXTENT, extent)
         assert rigid is not None
-        cum_arm = [0.0, *np.cumsum(whole).tolist()]
-        cum_flange = [0.0, *np.cumsum(np.minimum(whole, rigid)).tolist()]
+        cum_arm = np.concatenate(([0.0], np.cumsum(whole)))
+        cum_flange = np.concatenate(([0.0], np.cumsum(np.minimum(whole, rigid))))
         top = max(self._table_top, self._cubes_top)
-        safety = self.settings.sweep_margin
-        last = float(len(qs) - 1)
-        n_checked = 0
+        fp, ip = self._kernel_params(pick_target, place_cell, released, top, False)
+        mp, dp, *views = self._kernel_args()
+        h1, h2, i, n_checked = C.validate_path(  # type: ignore[call-arg]
+            mp, dp, np.ascontiguousarray(qs), cum_flange, cum_arm, *views, fp, ip
+        )
+        if h1 < 0:
+            return ValidationResult(Status.SUCCESS, n_checked=int(n_checked))
+        pair = (self._geom_label(int(h1)), self._geom_label(int(h2)))
+        msg = f"{pair[0]} hits {pair[1]} at waypoint {i}"
+        return ValidationResult(Status.COLLISION, int(i), pair, msg, int(n_checked))
 
-        def check(u: float) -> tuple[_Clearance, int]:
-            nonlocal n_checked
-            n_checked += 1
-            q, i = self._path_point(qs, u)
-            return self._check_config(q, pick_target, place_cell, env_top=top, released=released), i
-
-        def collision(c: _Clearance, i: int) -> ValidationResult:
-            assert c.hit is not None
-            pair = (self._geom_label(c.hit[0]), self._geom_label(c.hit[1]))
-            msg = f"{pair[0]} hits {pair[1]} at waypoint {i}"
-            return ValidationResult(Status.COLLISION, i, pair, msg, n_checked)
-
-        u = 0.0
-        here, i = check(u)
-        if here.hit is not None:
-            return collision(here, i)
-        while u < last:
-            # Conservative advancement, per part: with clearance c here, nothing of the part
-            # comes closer than the safety margin m before any of its points has moved by
-            # c - m. The step is at least 2m: both ends then have clearance >= m, so every
-            # configuration between them is within m of motion of one end and cannot touch
-            # (2 TOUCH for the gripper near the table, which may come within TOUCH of it).
-            reach_f = max(here.flange - safety, here.floor)
-            reach_a = max(here.arm - safety, 2.0 * safety)
-            safe = min(
-                self._advance_along(cum_flange, u, reach_f),
-                self._advance_along(cum_arm, u, reach_a),
-            )
-            # Further is safe too when the far end's clearance covers the rest: every point
-            # between is then within c - m of motion of one end or the other. FAR times the
-            # safe step is tried (it fails only where the clearance halves).
-            far = min(
-                self._advance_along(cum_flange, u, FAR * reach_f),
-                self._advance_along(cum_arm, u, FAR * reach_a),
-            )
-            # (tried where the clearance is not shrinking: approaching, the far end fails)
-            if far > safe:
-                there, i = check(far)
-                if there.hit is None:
-                    floor = min(here.floor, there.floor)
-                    b_f = _cum_at(cum_flange, far) - _cum_at(cum_flange, u)
-                    b_a = _cum_at(cum_arm, far) - _cum_at(cum_arm, u)
-                    if (reach_f + max(there.flange - safety, 0.0) >= b_f or b_f <= floor) and (
-                        reach_a + max(there.arm - safety, 0.0) >= b_a or b_a <= 2.0 * safety
-                    ):
-                        u, here = far, there
-                        continue
-            there, i = check(safe)
-            if there.hit is not None:
-                return collision(there, i)
-            u, here = safe, there
-        return ValidationResult(Status.SUCCESS, n_checked=n_checked)
+    def _grasp_zone_left(
+        self, pick_target: str | None, place_cell: Cell | None, released: str | None = None
+    ) -> float:
+        """How far the gripper is, in the checker's current pose, inside a zone where it grasps
+        or sets down a cube, or <= 0 outside every one [m]
+        (:func:`dmptamp.sim.checker.grasp_zone_left`)."""
+        fp, ip = self._kernel_params(pick_target, place_cell, released, None, False)
+        d = self._check_data
+        return float(C.grasp_zone_left(d.site_xpos, d.xpos, d.geom_xpos, fp, ip))
 
     def _sync_checker(self) -> None:
         self._check_data.qpos[:] = self.data.qpos
@@ -1241,18 +1039,23 @@ class World:
             place_cell: A cell the held cube may rest in.
         """
         held = self.held if held is None else held
-        key = (self._version, held)
+        key = (self._version, held, place_cell)
         if key != self._valid_key:
             self._sync_checker()
             self._set_proxy(held)
             self._refresh_env()
+            self._lift_xy = self._grasp_xy if held is not None and held == self.held else None
+            top = max(self._table_top, self._cubes_top)
+            self._valid_params = self._kernel_params(None, place_cell, None, top, True)
             self._valid_key = key
         q = np.asarray(q, dtype=float)
         if ((q < self.joint_limits[:, 0]) | (q > self.joint_limits[:, 1])).any():
             return False
-        self._lift_xy = self._grasp_xy if held is not None and held == self.held else None
-        top = max(self._table_top, self._cubes_top)
-        return self._check_config(q, None, place_cell, env_top=top, hit_only=True).hit is None
+        mp, dp, *views = self._kernel_args()
+        hit, _, _, _, _ = C.check_config(  # type: ignore[call-arg, misc]
+            mp, dp, np.ascontiguousarray(q), *views, *self._valid_params
+        )
+        return bool(hit < 0)
 
     # -- execution ----------------------------------------------------------------------------
 
@@ -1630,15 +1433,4 @@ class _Recorder:
 # capsules' radius (0.06), the open fingers (0.058 from the TCP axis) and a held cube's corner
 # (at most 0.083 from its centre for L̂ = 0.048, Ĥ = 0.15), rounded up.
 SWEEP_EXTENT = 0.09
-# Distance up to which the checker measures the gripper's (and held cube's) clearance exactly,
-# and the arm links' (further from everything, with a looser motion bound) [m].
-LOOKAHEAD = 0.12
-ARM_LOOKAHEAD = 0.15
-# The validation tries a step FAR times the one-sided safe one (kept if both ends' clearances
-# cover it); 1.5 took the fewest checks on the 8-move comparison tasks (2: 16, 1.3: 13, 1.5: 12)
-FAR = 1.5
-# Closest the gripper may come to the table while it grasps or sets down a cube (inside the
-# margin: closed on a cube standing on the table, the 2F-85's pads are 3.9 mm above it) [m].
-TOUCH = 0.001
-PICK_ZONE = 0.015  # TCP within this of a pick target's centre (XY): contacts with it allowed [m]
 MIN_TIP_HEIGHT = 0.01  # lowest TCP height above the table the reachability check asks for [m]
