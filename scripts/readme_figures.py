@@ -1,7 +1,8 @@
 """Rewrite the figures block of README.md from the files ``make demo`` wrote.
 
 Usage: ``python scripts/readme_figures.py [--demo out/demo] [--train DIR] [--check]``.
-Reads ``results_standard.json``, ``results_generalize.json`` and ``compare.json`` of the demo and
+Reads ``results_standard.json``, ``results_generalize.json`` and ``compare.json`` of the demo,
+``compare.json`` of a full comparison if one was written to ``out/compare`` (``--compare``), and
 ``train.json`` of the policy it used (default: the cached default policy), and replaces the text
 between ``<!-- figures:begin -->`` and ``<!-- figures:end -->`` in README.md. No number in that
 block is typed by hand.
@@ -126,8 +127,13 @@ def comparison_table(compare: dict[str, Any]) -> list[str]:
     by = {(r["system"], r["plan_length"]): r for r in compare["rows"]}
     lengths = sorted({r["plan_length"] for r in compare["rows"]})
     systems = sorted({r["system"] for r in compare["rows"]}, key=lambda s: (s == "idtmp", s))
+    ours = [s for s in systems if s != "idtmp"]
     head = " | ".join(f"{s} [s]" for s in systems)
-    rows = [f"| plan length | {head} | idtmp / dmptamp |", "|" + " --- |" * (len(systems) + 2)]
+    ratios = " | ".join(f"idtmp / {s}" for s in ours)
+    rows = [
+        f"| plan length | {head} | idtmp: Z3 / motion [s] | {ratios} |",
+        "|" + " --- |" * (len(systems) + len(ours) + 2),
+    ]
     for n in lengths:
         cells = []
         for s in systems:
@@ -137,13 +143,19 @@ def comparison_table(compare: dict[str, Any]) -> list[str]:
                 if r is None
                 else f"{r['total_s']['median']:.3f} ({100 * r['success_rate']:.0f} % ok)"
             )
-        base, own = by.get(("idtmp", n)), by.get(("dmptamp", n))
-        ratio = (
-            f"{base['total_s']['median'] / own['total_s']['median']:.0f}×"
-            if base and own and own["total_s"]["median"] > 0
-            else "–"
+        base = by.get(("idtmp", n))
+        split = (
+            f"{base['task_s']['median']:.2f} / {base['motion_s']['median']:.2f}" if base else "–"
         )
-        rows.append(f"| {n} | {' | '.join(cells)} | {ratio} |")
+        quotients = []
+        for s in ours:
+            own = by.get((s, n))
+            quotients.append(
+                f"{base['total_s']['median'] / own['total_s']['median']:.0f}×"
+                if base and own and own["total_s"]["median"] > 0
+                else "–"
+            )
+        rows.append(f"| {n} | {' | '.join(cells)} | {split} | {' | '.join(quotients)} |")
     return rows
 
 
@@ -152,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--demo", type=Path, default=Path("out/demo"))
     parser.add_argument("--train", type=Path, default=None, help="policy dir with train.json")
     parser.add_argument("--readme", type=Path, default=Path("README.md"))
+    parser.add_argument(
+        "--compare", type=Path, default=Path("out/compare"), help="a full comparison's --out"
+    )
     args = parser.parse_args(argv)
     train = read_json((args.train or cache_dir()) / "train.json")
     block = [
@@ -181,6 +196,21 @@ def main(argv: list[str] | None = None) -> int:
             "online compute per task, same scenes, robot, checker and machine, one run):",
             "",
             *comparison_table(read_json(compare_path)),
+            "",
+        ]
+    full_path = args.compare / "compare.json"
+    if full_path.exists():
+        full = read_json(full_path)
+        settings = full.get("settings", {})
+        lengths = settings.get("plan_lengths", [])
+        span = f"{min(lengths)}-{max(lengths)}" if lengths else "?"
+        block += [
+            f"**The full comparison** (`dmptamp compare --plan-lengths {span} --seeds "
+            f"{settings.get('seeds', '?')} --out {args.compare}`, medians over the seeds, one "
+            "run; a baseline task stopped at its time limit counts as not ok, and its time, the "
+            "limit, is a lower bound):",
+            "",
+            *comparison_table(full),
             "",
         ]
     block.append(END)

@@ -111,13 +111,7 @@ def check_config(
     mp: int,
     dp: int,
     q: np.ndarray,
-    qadr: np.ndarray,
-    qpos: np.ndarray,
-    geom_xpos: np.ndarray,
-    geom_xmat: np.ndarray,
-    site_xpos: np.ndarray,
-    body_xpos: np.ndarray,
-    rbound: np.ndarray,
+    scene: tuple[np.ndarray, ...],
     rows: tuple[np.ndarray, ...],
     env_cubes: np.ndarray,
     fp: np.ndarray,
@@ -125,11 +119,15 @@ def check_config(
 ) -> tuple[int, int, float, float, float]:  # pragma: no cover - compiled
     """One configuration: ``(hit1, hit2, flange, arm, floor)``, the hit pair -1, -1 if none.
 
+    ``scene`` holds views into the checker's MuJoCo structs: the arm's qpos addresses, qpos,
+    geom_xpos, geom_xmat, site_xpos, body xpos and geom_rbound.
+
     ``rows`` holds the checked robot geoms: ids, the half sizes (n, 3) and radii of their
     lowest-point rule, the look-ahead per row, whether rigid with the flange (0/1), and the
     row indices of the arm links, of the gripper (flange-rigid but the proxy) and of all
     flange-rigid geoms.
     """
+    qadr, qpos, geom_xpos, geom_xmat, site_xpos, body_xpos, rbound = scene
     ids, half, radius, limit, is_flange, i_arm, i_gripper, i_flange = rows
     safety = fp[F_SAFETY]
     table_top = fp[F_TABLE_TOP]
@@ -275,13 +273,7 @@ def validate_path(
     qs: np.ndarray,
     cum_flange: np.ndarray,
     cum_arm: np.ndarray,
-    qadr: np.ndarray,
-    qpos: np.ndarray,
-    geom_xpos: np.ndarray,
-    geom_xmat: np.ndarray,
-    site_xpos: np.ndarray,
-    body_xpos: np.ndarray,
-    rbound: np.ndarray,
+    scene: tuple[np.ndarray, ...],
     rows: tuple[np.ndarray, ...],
     env_cubes: np.ndarray,
     fp: np.ndarray,
@@ -305,10 +297,7 @@ def validate_path(
         return i + 1
 
     i = at(0.0)
-    h1, h2, c_f, c_a, floor = check_config(
-        mp, dp, q, qadr, qpos, geom_xpos, geom_xmat, site_xpos, body_xpos, rbound, rows,
-        env_cubes, fp, ip,
-    )  # fmt: skip
+    h1, h2, c_f, c_a, floor = check_config(mp, dp, q, scene, rows, env_cubes, fp, ip)
     n_checked = 1
     if h1 >= 0:
         return h1, h2, i, n_checked
@@ -324,10 +313,7 @@ def validate_path(
         far = min(_advance(cum_flange, u, FAR * reach_f), _advance(cum_arm, u, FAR * reach_a))
         if far > safe:
             i = at(far)
-            t1, _, t_f, t_a, t_floor = check_config(
-                mp, dp, q, qadr, qpos, geom_xpos, geom_xmat, site_xpos, body_xpos, rbound,
-                rows, env_cubes, fp, ip,
-            )  # fmt: skip
+            t1, _, t_f, t_a, t_floor = check_config(mp, dp, q, scene, rows, env_cubes, fp, ip)
             n_checked += 1
             if t1 < 0:
                 b_f = _cum_at(cum_flange, far) - _cum_at(cum_flange, u)
@@ -338,10 +324,7 @@ def validate_path(
                     u, c_f, c_a, floor = far, t_f, t_a, t_floor
                     continue
         i = at(safe)
-        h1, h2, c_f, c_a, floor = check_config(
-            mp, dp, q, qadr, qpos, geom_xpos, geom_xmat, site_xpos, body_xpos, rbound, rows,
-            env_cubes, fp, ip,
-        )  # fmt: skip
+        h1, h2, c_f, c_a, floor = check_config(mp, dp, q, scene, rows, env_cubes, fp, ip)
         n_checked += 1
         if h1 >= 0:
             return h1, h2, i, n_checked

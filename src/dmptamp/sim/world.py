@@ -558,9 +558,12 @@ class World:
         self._check_data = d = mujoco.MjData(m)
         # what the compiled checker reads and writes (views into the MuJoCo structs)
         self._check_views = (
-            m._address, d._address,
-            np.ascontiguousarray(self._arm_qpos, dtype=np.int64), d.qpos, d.geom_xpos,
-            d.geom_xmat, d.site_xpos, d.xpos, m.geom_rbound,
+            m._address,
+            d._address,
+            (
+                np.ascontiguousarray(self._arm_qpos, dtype=np.int64), d.qpos, d.geom_xpos,
+                d.geom_xmat, d.site_xpos, d.xpos, m.geom_rbound,
+            ),
         )  # fmt: skip
         self._check_robot = robot
         self._cube_geom_ids = np.array(list(self._cube_geom.values()), dtype=int)
