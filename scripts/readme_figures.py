@@ -138,12 +138,15 @@ def comparison_table(compare: dict[str, Any]) -> list[str]:
         cells = []
         for s in systems:
             r = by.get((s, n))
+            # a task stopped at the time limit contributes a lower bound
+            bound = "≥ " if r is not None and r.get("n_timeouts", 0) else ""
             cells.append(
                 "–"
                 if r is None
-                else f"{r['total_s']['median']:.3f} ({100 * r['success_rate']:.0f} % ok)"
+                else f"{bound}{r['total_s']['median']:.3f} ({100 * r['success_rate']:.0f} % ok)"
             )
         base = by.get(("idtmp", n))
+        base_bound = "≥ " if base is not None and base.get("n_timeouts", 0) else ""
         split = (
             f"{base['task_s']['median']:.2f} / {base['motion_s']['median']:.2f}" if base else "–"
         )
@@ -151,7 +154,7 @@ def comparison_table(compare: dict[str, Any]) -> list[str]:
         for s in ours:
             own = by.get((s, n))
             quotients.append(
-                f"{base['total_s']['median'] / own['total_s']['median']:.0f}×"
+                f"{base_bound}{base['total_s']['median'] / own['total_s']['median']:.0f}×"
                 if base and own and own["total_s"]["median"] > 0
                 else "–"
             )
