@@ -29,7 +29,7 @@ import numpy as np
 from llvmlite import binding
 from numba import types
 
-_LIBRARY = next(Path(mujoco.__file__).parent.glob("libmujoco.so*"), None)
+_LIBRARY = next(iter(sorted(Path(mujoco.__file__).parent.glob("libmujoco.*"))), None)
 if _LIBRARY is None:  # pragma: no cover - the mujoco wheel ships it
     raise ImportError(f"libmujoco not found next to {mujoco.__file__}")
 binding.load_library_permanently(str(_LIBRARY))

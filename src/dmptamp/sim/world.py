@@ -956,8 +956,11 @@ class World:
         max(c − m, 2m) of that part's bound further (conservative advancement, after Schwarzer,
         Saha and Latombe, IEEE T-RO 2005): with c − m nothing comes closer than m; with 2m both
         checks have clearance >= m and every configuration between is within m of motion of one
-        of them, so it cannot touch. Near an allowed contact the step is capped by the distance
-        to the edge of its zone.
+        of them, so it cannot touch. A step 1.5 times as long is kept where the far end's
+        clearance covers the rest. Near an allowed contact the step is capped by the distance
+        to the edge of its zone; while grasping or setting down a cube the gripper's margin to
+        the table is :data:`~dmptamp.sim.checker.TOUCH` (steps of 2 TOUCH near it). The loop
+        runs compiled (:func:`dmptamp.sim.checker.validate_path`).
 
         Args:
             qs: Joint trajectory, shape (n, 6) [rad].
