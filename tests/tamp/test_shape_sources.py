@@ -53,7 +53,7 @@ def test_the_sources_differ_where_they_should(policy: Any, policy_dir: Path) -> 
     assert not np.allclose(w["policy"], w["network"])
     # a template is one vector for every request, then the correction
     fixed = policy.predict_network(0.5 if lo <= 0.5 <= hi else lo, 0.5)
-    assert np.allclose(w["template"], policy.correct(fixed, rc, 0.3))
+    assert np.allclose(w["template"], policy.correct(fixed, rc, 0.3, any_scale=True))
     assert not np.allclose(w["template"], w["template-rl"])
     # the library's sample is one of the PI² samples, at the requested r_L
     from dmptamp.policy.training import read_dataset
@@ -114,3 +114,18 @@ def test_continuous_steepness_needs_a_policy_that_accepts_it(policy: Any) -> Non
     config = TampConfig(encoder=EncoderConfig(continuous_rl=True))
     with pytest.raises(InputError, match=r"policy\.continuous_rl=true"):
         DmpTampSolver(policy, config=config)
+
+
+def test_a_template_reaches_any_requested_height(policy: Any) -> None:
+    """The template's height is scaled by any ratio: far from its own r_c it still has the r_c
+    asked for (the policy's moderate-only scaling would leave it at the template's). Heights
+    near zero are not scaled (a ratio to nothing), so the low end is r_c = 0.1."""
+    from dmptamp.shapes import measure_shape
+
+    source = make_shape_source("template", policy)
+    lo, hi = policy.rc_range
+    start, goal = np.array([0.4, -0.1, 0.02]), np.array([0.6, 0.1, 0.02])
+    for rc in (max(lo + 0.01, 0.1), hi - 0.01):
+        theta = source.weights(ShapeCandidate(rc, 0.5))
+        ys = policy.rollout_positions(rc, 0.5, start, goal, theta=theta)
+        assert abs(measure_shape(ys, start, goal, 0.5).rc - rc) < 0.01

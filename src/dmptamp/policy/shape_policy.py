@@ -248,8 +248,11 @@ class ShapePolicy:
         out: np.ndarray = self.network.predict(np.array([float(rc), rl]))
         return out
 
-    def _calibrated(self, theta: np.ndarray, rc: float, rl: float) -> np.ndarray:
-        """Exact goal closure (minimum-norm) and height scaling on the demonstration geometry."""
+    def _calibrated(
+        self, theta: np.ndarray, rc: float, rl: float, *, any_scale: bool = False
+    ) -> np.ndarray:
+        """Exact goal closure (minimum-norm) and height scaling on the demonstration geometry
+        (by any ratio with ``any_scale``, else only moderate ones)."""
         nb = self.n_basis
         length = self.dmp_config.demo_length
         checkpoints = self._checkpoints.get(rl)
@@ -261,17 +264,22 @@ class ShapePolicy:
         out: np.ndarray = self._proj_block @ theta + self._shift
         target = rc * length
         # z is linear in θ_Z (start and goal at height 0), so scaling θ_Z scales H exactly;
-        # only done where both heights are clearly positive and the change is moderate.
-        if height > 0.02 * length and target > 0.02 * length and 0.5 < target / height < 2.0:
+        # only done where both heights are clearly positive and (unless any_scale) the change
+        # is moderate: the network is close already, a larger change means something else is off
+        moderate = any_scale or 0.5 < target / max(height, 1e-12) < 2.0
+        if height > 0.02 * length and target > 0.02 * length and moderate:
             out[nb:] *= target / height
         return out
 
-    def correct(self, theta: np.ndarray, rc: float, rl: float) -> np.ndarray:
+    def correct(
+        self, theta: np.ndarray, rc: float, rl: float, *, any_scale: bool = False
+    ) -> np.ndarray:
         """The closed-form correction of any weights θ (2 n_basis,) for (r_c, r_L): the exact
         goal closure (minimum-norm) and the height scaling to r_c on the demonstration geometry
-        (what :meth:`predict` applies to the network's output)."""
+        (what :meth:`predict` applies to the network's output, which scales only by ratios in
+        (0.5, 2); ``any_scale`` scales by any ratio, for weights not made for (r_c, r_L))."""
         self._check_rc(float(rc))
-        return self._calibrated(np.asarray(theta, float), float(rc), float(rl))
+        return self._calibrated(np.asarray(theta, float), float(rc), float(rl), any_scale=any_scale)
 
     @property
     def demo_ends(self) -> tuple[np.ndarray, np.ndarray]:

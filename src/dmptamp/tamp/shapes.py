@@ -182,8 +182,11 @@ class NetworkSource(ShapeSource):
 
 class TemplateSource(ShapeSource):
     """``template``: one fixed weight vector (the network's output at :data:`TEMPLATE_AT`)
-    followed by the same correction as ``policy``: what the policy is worth without learning
-    how the shape changes with (r_c, r_L)."""
+    followed by the correction: what the policy is worth without learning how the shape changes
+    with (r_c, r_L). The height is scaled to r_c by any ratio (``ShapePolicy.correct`` with
+    ``any_scale``): the policy's own correction scales only moderate changes, as the network is
+    close already; a template is not, and holding it to that limit would make it a weak
+    reference."""
 
     name = "template"
 
@@ -199,7 +202,8 @@ class TemplateSource(ShapeSource):
         return self._fixed
 
     def weights(self, shape: ShapeCandidate) -> np.ndarray:
-        return np.asarray(self.policy.correct(self._template(shape.rl), shape.rc, shape.rl))
+        theta = self._template(shape.rl)
+        return np.asarray(self.policy.correct(theta, shape.rc, shape.rl, any_scale=True))
 
 
 class TemplateRlSource(TemplateSource):
