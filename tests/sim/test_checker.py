@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from dmptamp.sim import SceneConfig, Status, World
-from dmptamp.sim.kinematics import path_sweep_bounds, ur5e_frames
+from dmptamp.sim.kinematics import ur5e_frames
 from dmptamp.sim.motions import arch_path
+from dmptamp.sim.sweep import path_sweep_bounds
 from dmptamp.sim.validation import PICK_ZONE, SWEEP_EXTENT, CheckContext
 
 
@@ -344,7 +345,7 @@ def test_every_robot_point_lies_within_its_joints_lever_arms(world: World) -> No
     lever the bound takes (the links' extents measured on the checker model). A single 9 cm
     extent, as the bound used before, leaves the upper arm's and forearm's capsules out: they
     sit up to 0.21 m from the DH chain (its lateral offsets)."""
-    from dmptamp.sim.kinematics import N_GEO, joint_trig, waypoint_levers
+    from dmptamp.sim.sweep import N_GEO, joint_trig, waypoint_levers
 
     big = World(SceneConfig.from_cells(2, 2, {"cube1": (0, 0)}, cube_size=0.048, cube_height=0.15))
     rng = np.random.default_rng(5)

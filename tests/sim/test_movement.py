@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dmptamp.sim import SceneConfig, Status, World
+from dmptamp.sim import SceneConfig, Status, World, sweep, topdown
 from dmptamp.sim import kinematics as kin
 from dmptamp.sim.ik import flange_targets
 from dmptamp.sim.motions import Motion, arch_path, ground_motion
@@ -39,8 +39,8 @@ def test_top_down_closed_form_equals_the_general_one(world: World) -> None:
         q0 = world.home_q + rng.normal(0, [0.02, 0.3, 1.0][trial % 3], 6)
         T06 = arm.world2base @ flange_targets(tips, yaws, arm.flange2tcp)
         ref, i_ref, _ = kin.ur5e_ik_path(T06, q0, world.joint_limits, 0.5)
-        qs, trig, i_failed = kin.topdown_ik_path(tips, yaws, t, base, q0, lo, hi, 0.5)
-        steps_qs, steps, i_steps = kin.topdown_path_steps(
+        qs, trig, i_failed = topdown.topdown_ik_path(tips, yaws, t, base, q0, lo, hi, 0.5)
+        steps_qs, steps, i_steps = topdown.topdown_path_steps(
             tips, y0, y1, t, base, q0, lo, hi, 0.5, ext
         )
         if ref is None:
@@ -49,9 +49,9 @@ def test_top_down_closed_form_equals_the_general_one(world: World) -> None:
             continue
         np.testing.assert_allclose(qs, ref, atol=1e-9)
         np.testing.assert_allclose(steps_qs, ref, atol=1e-9)
-        np.testing.assert_allclose(trig, kin.joint_trig(qs), atol=1e-9)
+        np.testing.assert_allclose(trig, sweep.joint_trig(qs), atol=1e-9)
         # the streaming pass's bounds are the sweep bounds of its path
-        whole, flange = kin.sweep_from_trig(qs, trig, t, ext, 0.1, 0.2)
+        whole, flange = sweep.sweep_from_trig(qs, trig, t, ext, 0.1, 0.2)
         np.testing.assert_allclose(steps[:, 0], whole, atol=1e-9)
         rigid = steps[:, 1] + 0.1 * steps[:, 2] + 0.2 * steps[:, 3]
         np.testing.assert_allclose(rigid, flange, atol=1e-9)

@@ -34,11 +34,15 @@ Modules, one concept each:
 ``execution``            joint tracking references and contact rules during execution (pure)
 ``observe``              cube poses and the symbolic state of design.md §8.5 on plain arrays
 ``ik``                   the IK solver registry (:data:`IK_SOLVERS`): closed-form UR5e, mink
-``kinematics``           UR5e DH kinematics, closed-form IK (Hawkins 2013), sweep bounds
+``kinematics``           UR5e DH kinematics, the general closed-form IK (Hawkins 2013)
                          (numpy/numba)
+``topdown``              the closed-form IK for a top-down gripper, compiled; a path's IK and
+                         sweep bounds in one pass
+``sweep``                sweep bounds: how far any robot point moves per path step (numba)
 ``validation``           :class:`Checker`: the sound swept collision check, a frozen
                          :class:`CheckContext` per movement; its compiled loops in
-                         ``_check_kernels``
+                         ``_check_kernels`` (one configuration), ``_check_paths`` (a path),
+                         ``_check_context`` (applying a context, the entries)
 ``movement``             one movement's compiled path: shapes, IK, sweep bounds, validation in
                          one call
 ``motions``              the pick and place motion steps every solver shares; a scripted transfer

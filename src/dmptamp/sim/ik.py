@@ -22,8 +22,9 @@ import numpy as np
 
 from dmptamp.errors import Registry, SceneError
 from dmptamp.sim.config import Cell, SceneConfig, SimSettings
-from dmptamp.sim.kinematics import topdown_ik_path, ur5e_ik_all, ur5e_ik_path
+from dmptamp.sim.kinematics import ur5e_ik_all, ur5e_ik_path
 from dmptamp.sim.results import IKResult, Status
+from dmptamp.sim.topdown import topdown_ik_path
 
 MIN_TIP_HEIGHT = 0.01  # lowest TCP height above the table the reachability check asks for [m]
 
@@ -96,7 +97,7 @@ class AnalyticUR5e:
     """Closed-form UR5e IK of every waypoint, one continuous branch (:mod:`.kinematics`).
 
     With the arm's base upright (its axes the world's) the top-down closed form
-    (:func:`~dmptamp.sim.kinematics.topdown_ik_path`) solves the path; otherwise the general one
+    (:func:`~dmptamp.sim.topdown.topdown_ik_path`) solves the path; otherwise the general one
     on the flange poses (:func:`~dmptamp.sim.kinematics.ur5e_ik_path`). Both follow the same
     branch rule.
     """

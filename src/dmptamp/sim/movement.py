@@ -11,8 +11,8 @@ between its stages: for each shape (r_c, r_L) in turn,
    ``tests/tamp/test_movement_path.py`` checks that they agree), or a straight minimum-jerk
    line;
 2. the top-down closed-form IK solves it on one continuous branch and gives its sweep bounds in
-   the same pass (:func:`~dmptamp.sim.kinematics.topdown_path_steps`);
-3. the swept check validates it (:mod:`dmptamp.sim._check_kernels`), the context (cube poses,
+   the same pass (:func:`~dmptamp.sim.topdown.topdown_path_steps`);
+3. the swept check validates it (:mod:`dmptamp.sim._check_paths`), the context (cube poses,
    held cube, allowed contacts) applied once for the movement;
 
 and the first valid shape ends the loop. Each stage's time is taken inside the call on the clock
@@ -29,9 +29,11 @@ from typing import TYPE_CHECKING, NamedTuple
 import numba
 import numpy as np
 
+from dmptamp.sim import _check_context as cc
 from dmptamp.sim import _check_kernels as ck
+from dmptamp.sim import _check_paths as cp
 from dmptamp.sim._native import floats_at, ints_at, now
-from dmptamp.sim.kinematics import topdown_path_steps
+from dmptamp.sim.topdown import topdown_path_steps
 
 if TYPE_CHECKING:
     from dmptamp.policy.shape_policy import InferenceArrays
@@ -297,17 +299,17 @@ def ground_entry(
     consts = floats_at(gt[G_CONSTS], N_CONSTS)
     outcome = ints_at(gt[G_OUTCOME], 4 * shapes.shape[0]).reshape((shapes.shape[0], 4))
     tab = ints_at(gt[G_CHECKER], ck.N_TABLE)
-    req = np.zeros(ck.N_REQUEST, dtype=np.int64)
-    req_f = np.zeros(ck.N_REQUEST_F)
-    req[ck.Q_HELD], req[ck.Q_PICK], req[ck.Q_RELEASED] = held, pick, released
+    req = np.zeros(cc.N_REQUEST, dtype=np.int64)
+    req_f = np.zeros(cc.N_REQUEST_F)
+    req[cc.Q_HELD], req[cc.Q_PICK], req[cc.Q_RELEASED] = held, pick, released
     has_lift = not math.isnan(lift[0])
-    req[ck.Q_LIFT] = held >= 0 and has_lift
-    req[ck.Q_LIFT_AT_START] = held >= 0 and not has_lift
-    req_f[ck.R_LIFT], req_f[ck.R_LIFT + 1] = lift[0], lift[1]
+    req[cc.Q_LIFT] = held >= 0 and has_lift
+    req[cc.Q_LIFT_AT_START] = held >= 0 and not has_lift
+    req_f[cc.R_LIFT], req_f[cc.R_LIFT + 1] = lift[0], lift[1]
     if cell >= 0:
         centres = floats_at(gt[G_CENTRES], 2 * gt[G_NCELLS]).reshape((gt[G_NCELLS], 2))
-        req[ck.Q_CELL] = 1
-        req_f[ck.R_CELL], req_f[ck.R_CELL + 1] = centres[cell, 0], centres[cell, 1]
+        req[cc.Q_CELL] = 1
+        req_f[cc.R_CELL], req_f[cc.R_CELL + 1] = centres[cell, 0], centres[cell, 1]
     paths = floats_at(gt[G_PATHS], 3 * gt[G_NPATHS] * gt[G_PATH_LEN]).reshape(
         (gt[G_NPATHS], gt[G_PATH_LEN], 3)
     )
@@ -403,8 +405,8 @@ def _ground(
             prepared = True
             times[T_CONTEXT] += now() - t3
         s = ck.scene_of(tab)
-        cum_f, cum_a = ck.step_cums(s, steps)
-        h1, h2, hit_i, n_checked = ck.validate_path(s, qs, cum_f, cum_a)
+        cum_f, cum_a = cp.step_cums(s, steps)
+        h1, h2, hit_i, n_checked = cp.validate_path(s, qs, cum_f, cum_a)
         times[T_VALIDATE] += now() - t3
         times[T_CHECKED] += n_checked
         if h1 >= 0:
@@ -421,11 +423,11 @@ def _apply(
 ) -> None:  # pragma: no cover - compiled
     """The movement's check context from the physics state (the held cube's pose in the gripper
     base as the physics has it now), the arm at ``q0``."""
-    held = req[ck.Q_HELD]
+    held = req[cc.Q_HELD]
     if held >= 0:
         nb = gt[G_NBODY]
         p_xpos = floats_at(gt[G_P_XPOS], 3 * nb).reshape((nb, 3))
         p_xmat = floats_at(gt[G_P_XMAT], 9 * nb).reshape((nb, 9))
         body = ints_at(gt[G_CUBE_BODY], gt[G_NCUBES])[held]
-        ck.held_in_base(p_xpos, p_xmat, body, gt[G_BASE_BODY], req_f)
-    ck.prepare(tab, req, req_f, floats_at(gt[G_P_QPOS], gt[G_NQ]), q0)
+        cc.held_in_base(p_xpos, p_xmat, body, gt[G_BASE_BODY], req_f)
+    cc.prepare(tab, req, req_f, floats_at(gt[G_P_QPOS], gt[G_NQ]), q0)

@@ -8,7 +8,7 @@ which cube is held and where it sits in the gripper, and the contacts the moveme
 purpose (the pick target, the cube just released, the lift square and the place cell).
 
 Soundness: two parts of the robot are tracked apart, the flange-rigid geoms (last wrist link,
-gripper, held cube) and the other arm links. :func:`~dmptamp.sim.kinematics.path_sweep_bounds`
+gripper, held cube) and the other arm links. :func:`~dmptamp.sim.sweep.path_sweep_bounds`
 bounds how far any point of each part moves along the path (linear in joint space between
 waypoints). Where a configuration has clearance c for a part (its exact distance to the table
 and the cubes up to the look-ahead, or its height above the environment), the next check is at
@@ -19,11 +19,11 @@ both checks have clearance ≥ m and every configuration between is within m of 
 them. A step 1.5 times as long is kept where the far end's clearance covers the rest. Near an
 allowed contact the step is capped by the distance to the edge of its zone; while grasping or
 setting down a cube the gripper's margin to the table is :data:`TOUCH` (steps of 2 TOUCH near
-it). The loops run compiled (``_check_kernels``): the robot is posed by its own DH forward
-kinematics (each checked geom keeps its pose in its link's frame; the cubes stand still during a
-check, so the scene's kinematics runs once per context), and a robot geom and a cube are measured
-exactly (``mj_geomDistance``) only when the distance of the geom's bounding sphere to the cube's
-box, a lower bound, is below the look-ahead.
+it). The loops run compiled (``_check_kernels``, ``_check_paths``, ``_check_context``): the robot
+is posed by its own DH forward kinematics (each checked geom keeps its pose in its link's frame;
+the cubes stand still during a check, so the scene's kinematics runs once per context), and a
+robot geom and a cube are measured exactly (``mj_geomDistance``) only when the distance of the
+geom's bounding sphere to the cube's box, a lower bound, is below the look-ahead.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from dmptamp.errors import SimError
+from dmptamp.sim import _check_context as ctx_kernels
 from dmptamp.sim import _check_kernels as kernels
 from dmptamp.sim import scene
 from dmptamp.sim._check_kernels import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE, TOUCH
@@ -210,15 +211,15 @@ class Checker:
                 self._tpl_f[holding, r] = self._row(m, d, g, frames[k])
         self.link_extents = self._link_extents(m, d, body_link, robot, frames)
         self._cube_bodies = np.array([m.body(n).id for n in cube_names], dtype=np.int64)
-        consts = np.zeros(kernels.N_CONSTS)
-        consts[kernels.C_TABLE_TOP] = self.table_top
-        consts[kernels.C_MARGIN] = self._margin
-        consts[kernels.C_ZONE_HALF] = self._zone_half
-        consts[kernels.C_BASE : kernels.C_BASE + 12] = base12
-        consts[kernels.C_TCP : kernels.C_TCP + 3] = self._flange2tcp[:3, 3]
+        consts = np.zeros(ctx_kernels.N_CONSTS)
+        consts[ctx_kernels.C_TABLE_TOP] = self.table_top
+        consts[ctx_kernels.C_MARGIN] = self._margin
+        consts[ctx_kernels.C_ZONE_HALF] = self._zone_half
+        consts[ctx_kernels.C_BASE : ctx_kernels.C_BASE + 12] = base12
+        consts[ctx_kernels.C_TCP : ctx_kernels.C_TCP + 3] = self._flange2tcp[:3, 3]
         self._consts = consts
-        self._ints = np.zeros(kernels.N_INTS, dtype=np.int64)
-        self._ints[[kernels.S_PROXY, kernels.S_TABLE, kernels.S_GRIPPER_BASE]] = (
+        self._ints = np.zeros(ctx_kernels.N_INTS, dtype=np.int64)
+        self._ints[[ctx_kernels.S_PROXY, ctx_kernels.S_TABLE, ctx_kernels.S_GRIPPER_BASE]] = (
             self._proxy, self._table, self._gripper_base,
         )  # fmt: skip
         self._views = [d.qpos, d.xpos, d.geom_xpos, d.geom_xmat, m.geom_pos, m.geom_quat,
@@ -233,26 +234,32 @@ class Checker:
         tab[kernels.T_XPOS], tab[kernels.T_XMAT] = d.geom_xpos.ctypes.data, d.geom_xmat.ctypes.data
         tab[kernels.T_NGEOM] = m.ngeom
         tab[kernels.T_SCRATCH], tab[kernels.T_NSCRATCH] = self._scratch.ctypes.data, n_s
-        tab[kernels.T_TPL_I] = self._tpl_i.ctypes.data
-        tab[kernels.T_TPL_F] = self._tpl_f.ctypes.data
-        tab[kernels.T_TPL_N] = self._tpl_n.ctypes.data
-        tab[kernels.T_CUBE_GEOM] = self._cube_geom.ctypes.data
-        tab[kernels.T_CUBE_BODY] = self._cube_bodies.ctypes.data
-        tab[kernels.T_QADR] = self.qadr.ctypes.data
-        tab[kernels.T_C_QPOS], tab[kernels.T_C_XPOS] = d.qpos.ctypes.data, d.xpos.ctypes.data
-        tab[kernels.T_M_POS], tab[kernels.T_M_QUAT] = (
+        tab[ctx_kernels.T_TPL_I] = self._tpl_i.ctypes.data
+        tab[ctx_kernels.T_TPL_F] = self._tpl_f.ctypes.data
+        tab[ctx_kernels.T_TPL_N] = self._tpl_n.ctypes.data
+        tab[ctx_kernels.T_CUBE_GEOM] = self._cube_geom.ctypes.data
+        tab[ctx_kernels.T_CUBE_BODY] = self._cube_bodies.ctypes.data
+        tab[ctx_kernels.T_QADR] = self.qadr.ctypes.data
+        tab[ctx_kernels.T_C_QPOS], tab[ctx_kernels.T_C_XPOS] = (
+            d.qpos.ctypes.data,
+            d.xpos.ctypes.data,
+        )
+        tab[ctx_kernels.T_M_POS], tab[ctx_kernels.T_M_QUAT] = (
             m.geom_pos.ctypes.data,
             m.geom_quat.ctypes.data,
         )
-        tab[kernels.T_M_SIZE] = m.geom_size.ctypes.data
-        tab[kernels.T_M_RBOUND] = m.geom_rbound.ctypes.data
-        tab[kernels.T_M_AABB] = m.geom_aabb.ctypes.data
-        tab[kernels.T_CONSTS], tab[kernels.T_INTS] = consts.ctypes.data, self._ints.ctypes.data
-        tab[kernels.T_NBODY], tab[kernels.T_NQ] = m.nbody, m.nq
-        tab[kernels.T_NCUBES] = len(cube_names)
+        tab[ctx_kernels.T_M_SIZE] = m.geom_size.ctypes.data
+        tab[ctx_kernels.T_M_RBOUND] = m.geom_rbound.ctypes.data
+        tab[ctx_kernels.T_M_AABB] = m.geom_aabb.ctypes.data
+        tab[ctx_kernels.T_CONSTS], tab[ctx_kernels.T_INTS] = (
+            consts.ctypes.data,
+            self._ints.ctypes.data,
+        )
+        tab[ctx_kernels.T_NBODY], tab[ctx_kernels.T_NQ] = m.nbody, m.nq
+        tab[ctx_kernels.T_NCUBES] = len(cube_names)
         self.table_addresses = tab
-        self._req = np.zeros(kernels.N_REQUEST, dtype=np.int64)
-        self._req_f = np.zeros(kernels.N_REQUEST_F)
+        self._req = np.zeros(ctx_kernels.N_REQUEST, dtype=np.int64)
+        self._req_f = np.zeros(ctx_kernels.N_REQUEST_F)
         self._applied: CheckContext | None = None
         self._last_q = np.asarray(d.qpos[qadr], dtype=float).copy()
 
@@ -329,25 +336,25 @@ class Checker:
             raise SimError(f"unknown cell {ctx.place_cell}; cells: {list(self._cell_centre)}")
         req, req_f = self._req, self._req_f
         index = self._cube_index
-        req[kernels.Q_HELD] = -1 if ctx.held is None else index[ctx.held]
-        req[kernels.Q_PICK] = -1 if ctx.pick_target is None else index[ctx.pick_target]
-        req[kernels.Q_RELEASED] = -1 if ctx.released is None else index[ctx.released]
-        req[kernels.Q_LIFT] = ctx.lift_xy is not None
-        req[kernels.Q_LIFT_AT_START] = ctx.lift_at_start
+        req[ctx_kernels.Q_HELD] = -1 if ctx.held is None else index[ctx.held]
+        req[ctx_kernels.Q_PICK] = -1 if ctx.pick_target is None else index[ctx.pick_target]
+        req[ctx_kernels.Q_RELEASED] = -1 if ctx.released is None else index[ctx.released]
+        req[ctx_kernels.Q_LIFT] = ctx.lift_xy is not None
+        req[ctx_kernels.Q_LIFT_AT_START] = ctx.lift_at_start
         if ctx.lift_xy is not None:
-            req_f[kernels.R_LIFT : kernels.R_LIFT + 2] = ctx.lift_xy[:2]
+            req_f[ctx_kernels.R_LIFT : ctx_kernels.R_LIFT + 2] = ctx.lift_xy[:2]
         cell = None if ctx.place_cell is None else self._cell_centre[ctx.place_cell]
-        req[kernels.Q_CELL] = cell is not None
+        req[ctx_kernels.Q_CELL] = cell is not None
         if cell is not None:
-            req_f[kernels.R_CELL : kernels.R_CELL + 2] = cell
+            req_f[ctx_kernels.R_CELL : ctx_kernels.R_CELL + 2] = cell
         if ctx.held is not None:
             if ctx.held_in_base is None:
                 raise SimError(f"the context holds {ctx.held} but gives no pose for it")
             pos, quat = ctx.held_in_base
-            req_f[kernels.R_HELD_POS : kernels.R_HELD_POS + 3] = pos
-            req_f[kernels.R_HELD_QUAT : kernels.R_HELD_QUAT + 4] = quat
+            req_f[ctx_kernels.R_HELD_POS : ctx_kernels.R_HELD_POS + 3] = pos
+            req_f[ctx_kernels.R_HELD_QUAT : ctx_kernels.R_HELD_QUAT + 4] = quat
         q0 = ctx.qpos[self.qadr] if q is None else np.asarray(q, dtype=float)
-        kernels.prepare_entry(
+        ctx_kernels.prepare_entry(
             self.table_addresses, req, req_f, np.ascontiguousarray(ctx.qpos, dtype=float),
             np.ascontiguousarray(q0, dtype=float),
         )  # fmt: skip
@@ -384,7 +391,7 @@ class Checker:
         # the context at the first waypoint: the cubes' top, the flange bodies' extent and, for
         # a cube not yet in the gripper, the square it is lifted from
         self._prepare(ctx, qs[0])
-        h1, h2, i, n_checked = kernels.validate_qs_entry(
+        h1, h2, i, n_checked = ctx_kernels.validate_qs_entry(
             self.table_addresses, qs, self.link_extents
         )
         self._last_q = qs[-1] if h1 < 0 else qs[min(int(i), len(qs) - 1)]
@@ -406,14 +413,14 @@ class Checker:
         self._ready(ctx)
         q = np.ascontiguousarray(q, dtype=float)
         self._last_q = q
-        return bool(kernels.valid_entry(self.table_addresses, q))
+        return bool(ctx_kernels.valid_entry(self.table_addresses, q))
 
     def check(self, q: np.ndarray, ctx: CheckContext) -> ConfigCheck:
         """One configuration's hit and clearances, as the advancement uses them."""
         self._ready(ctx)
         q = np.ascontiguousarray(q, dtype=float)
         self._last_q = q
-        h1, h2, c_f, c_a, floor = kernels.check_entry(self.table_addresses, q, False)
+        h1, h2, c_f, c_a, floor = ctx_kernels.check_entry(self.table_addresses, q, False)
         return ConfigCheck(None if h1 < 0 else (int(h1), int(h2)), c_f, c_a, floor)
 
     def clearances(self, qs: np.ndarray, ctx: CheckContext) -> np.ndarray:
@@ -423,13 +430,13 @@ class Checker:
         qs = np.ascontiguousarray(qs, dtype=float)
         self._ready(ctx, qs[0])
         self._last_q = qs[-1]
-        return np.asarray(kernels.clearance_entry(self.table_addresses, qs))
+        return np.asarray(ctx_kernels.clearance_entry(self.table_addresses, qs))
 
     def grasp_zone_left(self, ctx: CheckContext) -> float:
         """How far the gripper is, at the configuration checked last, inside a zone where it
         grasps or sets down a cube, or <= 0 outside every one [m]."""
         self._ready(ctx)
-        return float(kernels.zone_entry(self.table_addresses, self._last_q))
+        return float(ctx_kernels.zone_entry(self.table_addresses, self._last_q))
 
     def posed(self, q: np.ndarray, ctx: CheckContext) -> mujoco.MjData:
         """A fresh ``MjData`` of the checker model at ``q`` in ``ctx`` by MuJoCo's own
@@ -448,7 +455,7 @@ class Checker:
         self._ready(ctx)
         q = np.ascontiguousarray(q, dtype=float)
         self._last_q = q
-        poses = kernels.poses_entry(self.table_addresses, q)
+        poses = ctx_kernels.poses_entry(self.table_addresses, q)
         return self.active_geoms(ctx.held is not None)[0], poses
 
     def active_geoms(self, holding: bool) -> tuple[np.ndarray, np.ndarray]:
