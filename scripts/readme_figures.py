@@ -182,8 +182,9 @@ def training_table(train: dict[str, Any]) -> list[str]:
         f"Quality bar (held-out pairs, |Δr_c| ≤ {q['rc_tolerance']}, d_g < "
         f"{100 * q['goal_tolerance']:.1f} %): policy max |Δr_c| = {q['max_rc_error']:.1e}, "
         f"max d_g = {100 * q['max_goal_error']:.1e} % ({'passed' if q['passed'] else 'FAILED'}); "
-        f"the bare network alone: max |Δr_c| = {qn['max_rc_error']:.3f}, max d_g = "
-        f"{100 * qn['max_goal_error']:.2f} % ({'passed' if qn['passed'] else 'not passed'}).",
+        f"the bare network alone (its bar |Δr_c| ≤ {qn['rc_tolerance']}): max |Δr_c| = "
+        f"{qn['max_rc_error']:.3f}, max d_g = {100 * qn['max_goal_error']:.2f} % "
+        f"({'passed' if qn['passed'] else 'not passed'}).",
     ]
 
 
