@@ -149,16 +149,25 @@ def ablation_table(ablation: dict[str, Any]) -> list[str]:
     """One row per shape source of an ``ablation.json``."""
     rows = [
         "| shapes | tasks | actions at the first attempt | shape fallbacks | own shapes | "
-        "robot time per task | TCP path per task | peak height per movement | "
+        "robot time per task | vs `policy` | TCP path per task | peak height per movement | "
         "smallest clearance per movement |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
+
+    def median(row: dict[str, Any] | None) -> float | None:
+        stat = (row or {}).get("robot_time_s") or {}
+        return stat.get("median")
+
+    base = median(next((r for r in ablation["rows"] if r["shapes"] == "policy"), None))
     for r in ablation["rows"]:
         own = "–" if r.get("own_shapes") is None else f"{100 * r['own_shapes']:.0f} %"
+        mine = median(r)
+        versus = "–" if base is None or mine is None else f"{100 * (mine / base - 1):+.1f} %"
         rows.append(
             f"| `{r['shapes']}` | {r['tasks_succeeded']}/{r['tasks']} | "
             f"{r['first_attempt_success']}/{r['actions']} | {r['shape_fallbacks']} | {own} | "
-            f"{_seconds(r.get('robot_time_s'))} | {_metres(r.get('tcp_path_length_m'))} | "
+            f"{_seconds(r.get('robot_time_s'))} | {versus} | "
+            f"{_metres(r.get('tcp_path_length_m'))} | "
             f"{_metres(r.get('peak_height_m'), 100, 'cm')} | "
             f"{_metres(r.get('min_clearance_m'), 1000, 'mm')} |"
         )
