@@ -4,7 +4,8 @@ Usage: ``python scripts/readme_figures.py [--demo out/demo] [--train DIR] [--che
 Reads ``results_standard.json``, ``results_generalize.json``, ``results_mixed.json`` and
 ``compare.json`` of the demo, ``compare.json`` of a full comparison if one was written to
 ``out/compare`` (``--compare``), the ablations ``out/ablate-<experiment>/ablation.json`` that
-``make ablation`` writes (``--ablation``), and
+``make ablation`` writes (``--ablation``), ``out/bench/cold_start.json`` of
+``benchmarks/bench_cold_start.py`` (``--bench``), and
 ``train.json`` of the policy it used (default: the cached default policy), and replaces the text
 between ``<!-- figures:begin -->`` and ``<!-- figures:end -->`` in README.md. No number in that
 block is typed by hand.
@@ -286,6 +287,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--ablation", type=Path, default=Path("out"), help="where out/ablate-<experiment> are"
     )
+    parser.add_argument(
+        "--bench", type=Path, default=Path("out/bench"), help="where benchmarks write figures"
+    )
     args = parser.parse_args(argv)
     train = read_json((args.train or cache_dir()) / "train.json")
     block = [
@@ -309,6 +313,17 @@ def main(argv: list[str] | None = None) -> int:
         "includes picks clipped to the trained range (tall cubes close by).",
         "",
     ]
+    cold_path = args.bench / "cold_start.json"
+    if cold_path.exists():
+        cold = read_json(cold_path)
+        block += [
+            f"**Cold start** (`{cold['command']}`, {cold['machine']}; whole processes of "
+            f"`{cold['run']}` on an empty kernel cache, the policy already trained): set-up's "
+            f"`dmptamp warmup` {cold['warmup_s']:.0f} s, then the first run "
+            f"{cold['first_run_s']:.0f} s and the second {cold['second_run_s']:.0f} s; the first "
+            f"run without the warm-up {cold['first_run_without_warmup_s']:.0f} s.",
+            "",
+        ]
     faults_path = args.demo / "results_faults.json"
     if faults_path.exists():
         with_faults = read_json(faults_path)
