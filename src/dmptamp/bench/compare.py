@@ -308,13 +308,15 @@ def build_solver(spec: SystemSpec, policy: Any = None) -> TampSolver:
             once per process).
     """
     if spec.kind == "dmptamp":
+        from dmptamp.tamp.config import TampConfig
         from dmptamp.tamp.executive import DmpTampSolver
+        from dmptamp.tamp.shapes import make_shape_source
 
         mode: Any = spec.mode
-        return DmpTampSolver(
-            policy if policy is not None else _load_policy(spec.policy_dir),
-            mode=mode, config=spec.tamp, name=spec.name,
-        )  # fmt: skip
+        policy = policy if policy is not None else _load_policy(spec.policy_dir)
+        source = (spec.tamp or TampConfig()).executive.shapes  # read from spec.policy_dir
+        shapes = make_shape_source(source, policy, policy_dir=spec.policy_dir)
+        return DmpTampSolver(policy, mode=mode, config=spec.tamp, name=spec.name, shapes=shapes)
     from dmptamp.baselines import make_baseline
 
     if spec.kind == "idtmp":

@@ -386,45 +386,78 @@ def run_specs(
         faults: Faults to inject into every recorded task's world (:mod:`dmptamp.sim.faults`),
             seeded per task from ``faults.seed`` and the task's seed.
     """
-    from dmptamp.sim import World
-
     settings = dict(settings or {})
     if warm_up and specs:
-        spec, rng = specs[0]
-        t0 = time.perf_counter()
-        solver.solve(spec.task, World(scene_config(spec)), copy.deepcopy(rng))
-        settings["cold_start_s"] = time.perf_counter() - t0
+        settings["cold_start_s"] = warm_up_solver(solver, *specs[0])
     if faults is not None:
         settings["faults"] = faults.to_dict()
     records = []
     for i, (spec, rng) in enumerate(specs):
-        world = make_world(spec, faults)
-        t0 = time.perf_counter()
-        if video_path is not None and i == 0:
-            with world.record(str(video_path), fps=video_fps):
-                result = solver.solve(spec.task, world, rng)
-        else:
-            result = solver.solve(spec.task, world, rng)
-        wall = time.perf_counter() - t0
-        record = TaskRecord(spec, result, wall)
-        if isinstance(world, FaultyWorld):
-            reached = spec.task.goal_satisfied(world.true_observation().placement())
-            record = replace(
-                record, faults=account(world.events, result, reached), goal_reached=reached
-            )
-        log.info(
-            "%s %s: %s, %d actions, online %.1f ms, planning %.1f ms",
-            experiment,
-            spec.task.name,
-            result.status.value,
-            len(result.plan),
-            1e3 * result.timing.online_s,
-            1e3 * result.timing.task_s,
-        )
+        video = video_path if i == 0 else None
+        record = solve_task(experiment, spec, rng, solver, faults, video, video_fps)
         records.append(record)
         if progress is not None:
             progress(i, record)
     return ExperimentResult(experiment, seed, solver.name, tuple(records), settings)
+
+
+def warm_up_solver(solver: TampSolver, spec: TaskSpec, rng: np.random.Generator) -> float:
+    """Solve ``spec`` once in a world of its own, unrecorded (the cold start: lazy imports, the
+    first planner call, compiling or loading the numba kernels); its wall seconds. ``rng`` is
+    copied, so the recorded solve of the same task draws the same numbers."""
+    from dmptamp.sim import World
+
+    t0 = time.perf_counter()
+    solver.solve(spec.task, World(scene_config(spec)), copy.deepcopy(rng))
+    return time.perf_counter() - t0
+
+
+def solve_task(
+    experiment: str,
+    spec: TaskSpec,
+    rng: np.random.Generator,
+    solver: TampSolver,
+    faults: FaultConfig | None = None,
+    video_path: str | Path | None = None,
+    video_fps: int = 5,
+) -> TaskRecord:
+    """One recorded task of an experiment: build its world (:func:`make_world`), solve it, and
+    with ``faults`` account for what was injected (the unit of work of :func:`run_specs` and of
+    :mod:`dmptamp.bench.distributed`).
+
+    Args:
+        experiment: Name for the log.
+        spec: The task.
+        rng: The generator the solver continues from (:func:`make_tasks`).
+        solver: The solver.
+        faults: Faults to inject into the task's world.
+        video_path: Record the solve to this MP4 file.
+        video_fps: Frames per simulated second of the video.
+    """
+    world = make_world(spec, faults)
+    t0 = time.perf_counter()
+    if video_path is not None:
+        with world.record(str(video_path), fps=video_fps):
+            result = solver.solve(spec.task, world, rng)
+    else:
+        result = solver.solve(spec.task, world, rng)
+    wall = time.perf_counter() - t0
+    record = TaskRecord(spec, result, wall)
+    if isinstance(world, FaultyWorld):
+        reached = spec.task.goal_satisfied(world.true_observation().placement())
+        record = replace(
+            record, faults=account(world.events, result, reached), goal_reached=reached
+        )
+    log.info(
+        "%s %s: %s, %d actions, online %.1f ms, planning %.1f ms",
+        experiment,
+        spec.task.name,
+        result.status.value,
+        len(result.plan),
+        1e3 * result.timing.online_s,
+        1e3 * result.timing.task_s,
+    )
+    return record
 
 
 def make_world(spec: TaskSpec, faults: FaultConfig | None = None) -> World:

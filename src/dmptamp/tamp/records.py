@@ -36,6 +36,7 @@ class SolveStatus(enum.Enum):
     NO_PLAN = "no_plan"  # the task planner proved or reported that no plan exists
     MOTION_FAILED = "motion_failed"  # an action failed to ground or execute within its retries
     TIMEOUT = "timeout"  # the wall-clock limit ran out
+    WORKER_LOST = "worker_lost"  # distributed runs: its worker died on every allowed attempt
 
 
 class MovementStatus(enum.Enum):
