@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from dmptamp.bench.compare_records import SystemSpec
 from dmptamp.bench.experiments import (
     ExperimentResult,
     TaskRecord,
@@ -23,7 +24,11 @@ from dmptamp.bench.experiments import (
 )
 from dmptamp.stats import Stats
 from dmptamp.tamp.config import TampConfig
+from dmptamp.tamp.interface import TampSolver
 from dmptamp.tamp.records import FORMAT_VERSION
+
+if TYPE_CHECKING:
+    from dmptamp.bench.distributed import Cluster, Session
 
 #: The path metrics of a row, in :func:`dmptamp.bench.experiments.path_quality`'s names.
 PATH_METRICS = (
@@ -137,10 +142,11 @@ def run_ablation(
     experiment: str,
     n_tasks: int,
     seed: int,
-    solvers: Sequence[tuple[str, Any]],
+    solvers: Sequence[tuple[str, TampSolver | SystemSpec]],
     *,
     settings: dict[str, Any] | None = None,
     progress: Callable[[str, int, TaskRecord], None] | None = None,
+    cluster: Cluster | None = None,
 ) -> Ablation:
     """Run every source's solver on the same tasks (a fresh :func:`make_tasks` each: the same
     scenes and the same random draws).
@@ -149,10 +155,32 @@ def run_ablation(
         experiment: ``standard``, ``generalize`` or ``mixed``.
         n_tasks: Tasks per source.
         seed: Seed of the task list.
-        solvers: (source name, solver) pairs, e.g. ``DmpTampSolver(policy, shapes=source)``.
+        solvers: (source name, solver) pairs, e.g. ``DmpTampSolver(policy, shapes=source)``, or
+            (source name, :class:`~dmptamp.bench.compare_records.SystemSpec`) pairs, from which
+            the solver is built (:func:`dmptamp.bench.compare.build_solver`).
         settings: Recorded in the results.
         progress: Called after each task with the source, the task's index and its record.
+        cluster: Solve the tasks as Ray tasks there, one Ray session for every source
+            (:func:`dmptamp.bench.distributed.run_specs_distributed`; the solvers must then be
+            specs); None: in this process.
     """
+    if cluster is not None:
+        from dmptamp.bench.distributed import ray_session
+
+        with ray_session(cluster) as session:
+            return _run(experiment, n_tasks, seed, solvers, settings, progress, session)
+    return _run(experiment, n_tasks, seed, solvers, settings, progress, None)
+
+
+def _run(
+    experiment: str,
+    n_tasks: int,
+    seed: int,
+    solvers: Sequence[tuple[str, TampSolver | SystemSpec]],
+    settings: dict[str, Any] | None,
+    progress: Callable[[str, int, TaskRecord], None] | None,
+    session: Session | None,
+) -> Ablation:
     rows, results = [], []
     for name, solver in solvers:
 
@@ -160,14 +188,24 @@ def run_ablation(
             if progress is not None:
                 progress(name, i, record)
 
-        result = run_specs(
-            f"{experiment} ({name})",
-            make_tasks(experiment, n_tasks, seed),
-            solver,
-            seed=seed,
-            progress=advance,
-            settings={**(settings or {}), "shapes": name, **_config_of(solver)},
-        )
+        label = f"{experiment} ({name})"
+        specs = make_tasks(experiment, n_tasks, seed)
+        own = {**(settings or {}), "shapes": name, **_config_of(solver)}
+        if session is not None:
+            from dmptamp.bench.distributed import DistributedError, run_specs_distributed
+
+            if not isinstance(solver, SystemSpec):
+                raise DistributedError(f"a distributed ablation needs a SystemSpec for {name}")
+            result = run_specs_distributed(
+                label, specs, solver, session.cluster, seed=seed, progress=advance,
+                settings=own, session=session,
+            )  # fmt: skip
+        else:
+            if isinstance(solver, SystemSpec):
+                from dmptamp.bench.compare import build_solver
+
+                solver = build_solver(solver)
+            result = run_specs(label, specs, solver, seed=seed, progress=advance, settings=own)
         rows.append(ablation_row(name, result.tasks))
         results.append(result)
     return Ablation(experiment, n_tasks, seed, tuple(rows), tuple(results), dict(settings or {}))
@@ -177,7 +215,7 @@ def _config_of(solver: Any) -> dict[str, Any]:
     """``{"config": …}`` of a solver with a ``config`` (the source's own), else nothing."""
     from dmptamp.config import to_dict
 
-    config = getattr(solver, "config", None)
+    config = solver.tamp if isinstance(solver, SystemSpec) else getattr(solver, "config", None)
     return {} if config is None else {"config": to_dict(config)}
 
 

@@ -40,7 +40,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -59,6 +59,9 @@ from dmptamp.stats import stats
 from dmptamp.symbolic.task import Task
 from dmptamp.tamp.interface import TampSolver
 from dmptamp.tamp.records import SolveResult, SolveStatus
+
+if TYPE_CHECKING:
+    from dmptamp.bench.distributed import Cluster
 
 logger = logging.getLogger(__name__)
 
@@ -375,6 +378,33 @@ def solve_one(job: ComparisonJob) -> ComparisonRecord:
     return _run_job(solver, job)
 
 
+def _run_jobs(
+    systems: Sequence[SystemSpec],
+    jobs: Sequence[ComparisonJob],
+    policy: Any,
+    seed: int,
+    progress: Callable[[ComparisonRecord], None] | None,
+) -> tuple[list[ComparisonRecord], dict[str, float], list[float]]:
+    """Every job in this process, each system built and warmed up first; (records, cold start
+    seconds per system, every world's build seconds)."""
+    cold: dict[str, float] = {}
+    build_times = []
+    solvers: dict[str, TampSolver] = {}
+    for spec in systems:  # cold start (first planner call, imports done lazily) apart
+        solver = build_solver(spec, policy if spec.kind == "dmptamp" else None)
+        cold[spec.name], build_s = warm_up(solver, seed)
+        build_times.append(build_s)
+        solvers[spec.name] = solver
+    records = []
+    for job in jobs:
+        record = _run_job(solvers[job.system.name], job)
+        build_times.append(record.world_build_s)
+        records.append(record)
+        if progress is not None:
+            progress(record)
+    return records, cold, build_times
+
+
 def comparison_jobs(
     systems: Sequence[SystemSpec], tasks: Sequence[tuple[int, int, Task]], root_seed: int = 0
 ) -> list[ComparisonJob]:
@@ -395,6 +425,7 @@ def run_comparison(
     timing: Literal["optimal", "fixed"] = "optimal",
     systems: Sequence[SystemSpec] | None = None,
     progress: Callable[[ComparisonRecord], None] | None = None,
+    cluster: Cluster | None = None,
 ) -> ComparisonResult:
     """Run every system on every comparison task and summarise.
 
@@ -415,6 +446,8 @@ def run_comparison(
             one either way.
         systems: Override the systems (default :func:`default_systems`).
         progress: Called with each task record as it finishes.
+        cluster: Solve the jobs as Ray tasks there (:mod:`dmptamp.bench.distributed`; each
+            worker builds and warms up each system once); None: in this process.
 
     Returns:
         The :class:`ComparisonResult`.
@@ -446,24 +479,19 @@ def run_comparison(
     if policy_dir is None and policy is not None:
         policy_dir = _default_policy_dir(str(getattr(policy, "formulation", "thesis")))
     tasks = make_tasks(lengths, seeds, seed)
-    cold: dict[str, float] = {}
-    build_times = []
-    solvers: dict[str, TampSolver] = {}
-    for spec in systems:  # cold start (first planner call, imports done lazily) apart
-        solver = build_solver(spec, policy if spec.kind == "dmptamp" else None)
-        cold[spec.name], build_s = warm_up(solver, seed)
-        build_times.append(build_s)
-        solvers[spec.name] = solver
-    records = []
-    for job in comparison_jobs(systems, tasks, seed):
-        record = _run_job(solvers[job.system.name], job)
-        build_times.append(record.world_build_s)
-        records.append(record)
-        if progress is not None:
-            progress(record)
-    cold["world_build_s_median"] = float(np.median(build_times))
+    jobs = comparison_jobs(systems, tasks, seed)
+    engine: dict[str, Any] = {}
+    if cluster is not None:
+        from dmptamp.bench.distributed import map_comparison
+
+        records, cold, engine = map_comparison(jobs, cluster, progress)
+        lost = SolveStatus.WORKER_LOST
+        build_times = [r.world_build_s for r in records if r.result.status is not lost]
+    else:
+        records, cold, build_times = _run_jobs(systems, jobs, policy, seed, progress)
+    cold["world_build_s_median"] = float(np.median(build_times)) if build_times else 0.0
     rows = summarise_rows(records)
-    settings = {
+    settings: dict[str, Any] = {
         "plan_lengths": list(lengths),
         "seeds": seeds,
         "seed": seed,
@@ -486,6 +514,8 @@ def run_comparison(
             "shared time-optimal parameterisation (dmptamp.timing), whatever --timing says"
         ),
     }
+    if engine:
+        settings["distributed"] = engine
     return ComparisonResult(
         settings=settings,
         rows=rows,

@@ -12,9 +12,18 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from dmptamp.commands import add_config_arguments
-from dmptamp.commands.run import add_timing_arguments, load_policy, progress_bar, tamp_config
+from dmptamp.commands.run import (
+    add_distributed_arguments,
+    add_timing_arguments,
+    cluster,
+    load_policy,
+    progress_bar,
+    system_spec,
+    tamp_config,
+)
 from dmptamp.errors import InputError
 
 
@@ -47,6 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_timing_arguments(parser)
     add_config_arguments(parser, "TampConfig", "executive.max_attempts=3")
+    add_distributed_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -78,12 +88,15 @@ def run(args: argparse.Namespace) -> int:
     sources = parse_sources(args.shapes)
     args.shapes = None  # the sources are set one by one below, not by tamp_config
     config = tamp_config(args)
+    engine = cluster(args)
     policy = load_policy(args.policy)
-    solvers = []
+    solvers: list[tuple[str, Any]] = []
     for name in sources:
         cfg = ablation_config(config, name)
         shapes = make_shape_source(name, policy, policy_dir=args.policy)
-        solvers.append((name, DmpTampSolver(policy, mode=args.mode, config=cfg, shapes=shapes)))
+        solver = DmpTampSolver(policy, mode=args.mode, config=cfg, shapes=shapes)
+        # distributed: each worker builds the same solver from its description
+        solvers.append((name, solver if engine is None else system_spec(args, cfg, solver.name)))
     out = args.out if args.out is not None else Path("out") / f"ablate-{args.experiment}"
     announce_cold_start()
     bar, advance = progress_bar(len(sources) * args.tasks, args.experiment, not args.no_progress)
@@ -100,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
                     "config": to_dict(config),
                 },
                 progress=lambda _name, i, record: advance(i, record),
+                cluster=engine,
             )
         finally:
             bar.close()

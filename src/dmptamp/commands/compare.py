@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from dmptamp.commands.run import add_distributed_arguments, cluster
 from dmptamp.errors import InputError
 
 
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default) or for a fixed duration; robot time is the time-optimal one either way",
     )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="root seed (0)")
+    add_distributed_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out {args.out}: exists and is not a directory")
     if args.seeds is not None and args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")
+    engine = cluster(args)
     policy: Any = None
     if args.policy is not None:
         from dmptamp.policy import ShapePolicy
@@ -82,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit,
         timing=args.timing,
         progress=progress,
+        cluster=engine,
     )
     data = result.to_dict()
     report = write_comparison(args.out, data)
@@ -101,6 +105,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"plan length {entry['plan_length']}: " + ", ".join(parts))
     if data["training"]:
         print(f"dmptamp offline training: {data['training']['seconds']}")
+    if "distributed" in data["settings"]:
+        d = data["settings"]["distributed"]
+        print(f"ray: {d['workers']} workers ({d['address']}), start-up {d['ray_start_s']:.1f} s")
     print(f"wrote {Path(args.out) / 'compare.json'}, compare.png and report.html")
     print(f"report: {report.resolve()}")
     return 0

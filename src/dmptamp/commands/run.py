@@ -61,7 +61,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--fault-seed", type=int, default=0, help="seed of the faults (default 0)")
     add_config_arguments(parser, "TampConfig", "executive.max_attempts=3")
+    add_distributed_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_distributed_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--workers N`` and ``--address ADDR``: solve the tasks on Ray (docs/distributed.md)."""
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="solve the tasks on N Ray workers: a local Ray of N CPUs, or with --address at "
+        "most N tasks at once (default: serially in this process; docs/distributed.md)",
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="join the Ray cluster at ADDR (HEAD:6379) instead of starting a local one",
+    )
+
+
+def cluster(args: argparse.Namespace) -> Any:
+    """The :class:`~dmptamp.bench.distributed.Cluster` of ``--workers``/``--address``, or None
+    (the serial run; Ray is not imported)."""
+    from dmptamp.bench.distributed import cluster_of
+
+    return cluster_of(args.workers, args.address)
+
+
+def system_spec(args: argparse.Namespace, config: Any, name: str | None = None) -> Any:
+    """The picklable description of the solver ``--mode``, ``config`` and ``--policy`` give
+    (a worker builds it: :func:`dmptamp.bench.compare.build_solver`)."""
+    from dmptamp.bench.compare_records import SystemSpec
+
+    default = "dmptamp" if args.mode == "satisficing" else "dmptamp-optimal"
+    where = None if args.policy is None else str(Path(args.policy).resolve())
+    return SystemSpec(name or default, "dmptamp", 0, mode=args.mode, tamp=config, policy_dir=where)
 
 
 def load_policy(path: Path | None) -> Any:
@@ -194,6 +229,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--tasks must be >= 1, got {args.tasks}")
     config = tamp_config(args)
     faults = fault_config(args)
+    engine = cluster(args)
     if args.task is not None:
         specs = [task_file_spec(args.task, args.seed)]
         experiment = f"task-{args.task.stem}"
@@ -208,22 +244,25 @@ def run(args: argparse.Namespace) -> int:
     bar, advance = progress_bar(len(specs), experiment, not args.no_progress)
     with atomic_directory(out) as staging:
         video = staging / "video.mp4" if args.video else None
+        settings = {
+            "n_tasks": len(specs),
+            "mode": args.mode,
+            "policy": str(args.policy) if args.policy else "default",
+            "config": to_dict(config),
+        }
         try:
-            result = run_specs(
-                experiment,
-                specs,
-                solver,
-                seed=args.seed,
-                video_path=video,
-                progress=advance,
-                settings={
-                    "n_tasks": len(specs),
-                    "mode": args.mode,
-                    "policy": str(args.policy) if args.policy else "default",
-                    "config": to_dict(config),
-                },
-                faults=faults,
-            )
+            if engine is not None:
+                from dmptamp.bench.distributed import run_specs_distributed
+
+                result = run_specs_distributed(
+                    experiment, specs, system_spec(args, config), engine, seed=args.seed,
+                    video_path=video, progress=advance, settings=settings, faults=faults,
+                )  # fmt: skip
+            else:
+                result = run_specs(
+                    experiment, specs, solver, seed=args.seed, video_path=video,
+                    progress=advance, settings=settings, faults=faults,
+                )  # fmt: skip
         finally:
             bar.close()
         results = result.to_dict()
@@ -249,6 +288,9 @@ def run(args: argparse.Namespace) -> int:
             f"faults: {f['injected']} injected, {f['detected']} detected, "
             f"{f['recovered']} recovered, {f['silent']} silent"
         )
+    if engine is not None:
+        d = results["settings"]["distributed"]
+        print(f"ray: {d['workers']} workers ({d['address']}), start-up {d['ray_start_s']:.1f} s")
     print(f"results: {out / 'results.json'}")
     print(f"report:  {out / 'report.html'}")
     failed = [t for t in results["tasks"] if t["status"] != "success"]
