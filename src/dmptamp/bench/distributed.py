@@ -21,6 +21,7 @@ only when a run is distributed; the serial path never imports it.
 from __future__ import annotations
 
 import importlib.util
+import logging
 import os
 import socket
 import tempfile
@@ -131,13 +132,16 @@ def ray_session(cluster: Cluster) -> Iterator[Session]:
     t0 = time.perf_counter()
     if owned:
         if cluster.address:
-            ray.init(address=cluster.address, log_to_driver=False)
+            ray.init(address=cluster.address, log_to_driver=False, logging_level=logging.WARNING)
         else:
             ray.init(
                 num_cpus=cluster.workers,
                 include_dashboard=False,
                 log_to_driver=False,
+                logging_level=logging.WARNING,
                 _node_ip_address="127.0.0.1",
+                # Ray nices its workers (15) below the driver; the serial run is not niced
+                _system_config={"worker_niceness": 0},
             )
     start_s = time.perf_counter() - t0
     slots = cluster.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
