@@ -203,3 +203,39 @@ def test_missing_ray_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> 
     with pytest.raises(DistributedError, match="--address"):
         cluster_of(None, "HEAD:6379")
     assert cluster_of(None, None) is None  # the serial run does not look for Ray at all
+
+
+def test_the_comparison_on_two_workers_gives_the_serial_records(
+    system: SystemSpec, session: Session
+) -> None:
+    from dmptamp.bench.compare import run_comparison
+
+    def run(cluster: Cluster | None) -> Any:
+        return run_comparison((3,), 2, seed=SEED, systems=(system,), cluster=cluster)
+
+    serial, dist = run(None), run(session.cluster)  # the module's Ray serves the comparison
+    assert [r.task.name for r in dist.tasks] == [r.task.name for r in serial.tasks]
+    for mine, theirs in zip(dist.tasks, serial.tasks, strict=True):
+        assert mine.result.status is theirs.result.status
+        assert mine.result.plan == theirs.result.plan
+        assert mine.result.robot_time_s == theirs.result.robot_time_s
+    assert dist.settings["distributed"]["workers"] == 2
+    assert dist.cold_start["dmptamp"] > 0
+
+
+def test_the_ablation_on_two_workers_gives_the_serial_rows(
+    system: SystemSpec, session: Session
+) -> None:
+    from dmptamp.bench.ablation import ablation_config, run_ablation
+
+    tamp = system.tamp or TampConfig()
+    sources = [
+        (name, dataclasses.replace(system, tamp=ablation_config(tamp, name)))
+        for name in ("policy", "network")
+    ]
+    serial = run_ablation("standard", 2, SEED, sources)
+    dist = run_ablation("standard", 2, SEED, sources, cluster=session.cluster)
+    for mine, theirs in zip(dist.rows, serial.rows, strict=True):
+        assert _without_wall_clock(mine.to_dict()) == _without_wall_clock(theirs.to_dict())
+    for mine, theirs in zip(dist.results, serial.results, strict=True):
+        assert [t.result.plan for t in mine.tasks] == [t.result.plan for t in theirs.tasks]
