@@ -128,6 +128,9 @@ def run(args: argparse.Namespace) -> int:
             f"{robot if robot is not None else float('nan'):>14.2f}  "
             f"{100 * peak if peak is not None else float('nan'):>9.1f}"
         )
+    if engine is not None and ablation.results:
+        d = ablation.results[0].settings["distributed"]
+        print(f"ray: {d['workers']} workers ({d['address']}), start-up {d['ray_start_s']:.1f} s")
     print(f"ablation: {out / 'ablation.json'}")
     failed = [r.shapes for r in ablation.rows if r.tasks_succeeded < r.tasks]
     if failed:
