@@ -5,9 +5,10 @@ Runs ``dmptamp run --experiment standard --tasks N --seed S --faults push,slip,b
 for each seed, in this process, and prints per seed and in all: faults injected by kind, how
 many of the state-changing ones (push, slip, block) the task recovered from (it reached its
 goal), silent tasks (reported a success but the real final state is not the goal — must be 0),
-and every task that did not reach its goal with the executive's reason.
+and every task that did not reach its goal with the executive's reason. Writes the figures to
+``out/bench/faults.json`` (atomically; ``make figures`` puts them into the README).
 
-Usage: ``.venv/bin/python benchmarks/bench_faults.py [--seeds 0-4] [--tasks 20]``
+Usage: ``.venv/bin/python benchmarks/bench_faults.py [--seeds 0-4] [--tasks 20] [--out F]``
 """
 
 from __future__ import annotations
@@ -15,8 +16,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from dmptamp.bench.experiments import make_tasks, run_specs
+from dmptamp.io import write_json
 from dmptamp.policy import default_policy
 from dmptamp.sim.faults import FaultConfig
 from dmptamp.tamp import DmpTampSolver
@@ -36,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,3,7 (default 0-4)")
     parser.add_argument("--tasks", type=int, default=20, help="tasks per seed (default 20)")
+    parser.add_argument("--out", type=Path, default=Path("out/bench/faults.json"))
     args = parser.parse_args(argv)
     policy = default_policy()
     totals = {"injected": 0, "recovered": 0, "silent": 0, "tasks": 0, "reached": 0}
@@ -80,6 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     for line in failures:
         print("  not reached:", line)
+    command = f"benchmarks/bench_faults.py --seeds {args.seeds} --tasks {args.tasks}"
+    write_json(args.out, {"command": command, **totals, "not_reached": failures})
+    print(f"written: {args.out}")
     return 0 if totals["silent"] == 0 else 1
 
 

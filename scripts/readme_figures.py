@@ -336,6 +336,19 @@ def main(argv: list[str] | None = None) -> int:
             *faults_table(with_faults),
             "",
         ]
+    seeds_path = args.bench / "faults.json"
+    if seeds_path.exists():
+        many = read_json(seeds_path)
+        rate = 100 * many["recovered"] / max(many["injected"], 1)
+        block += [
+            f"Over several seeds (`{many['command']}`, the same faults): {many['reached']}/"
+            f"{many['tasks']} tasks reached their goal, push/slip/block {many['recovered']}/"
+            f"{many['injected']} recovered ({rate:.1f} %), silent {many['silent']}; the tasks "
+            "that did not, with the executive's reason:",
+            "",
+            *[f"- {line}" for line in many["not_reached"]],
+            "",
+        ]
     compare_path = args.demo / "compare.json"
     if compare_path.exists():
         quick = read_json(compare_path)
