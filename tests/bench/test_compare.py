@@ -6,6 +6,7 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -287,3 +288,33 @@ def test_quick_comparison_end_to_end(tmp_path: Path, monkeypatch: pytest.MonkeyP
         )
     assert "not rerun" in data["published"]["vamp"]["label"]
     assert data["training"] is not None and data["training"]["seconds"]["total"] > 0
+
+
+def test_robot_time_and_path_are_over_the_tasks_that_reached_their_goal() -> None:
+    """A task that timed out has no executed path (robot time 0): it must not pull the row's
+    robot-time median down; a row where no task succeeded has none."""
+
+    @dataclass(frozen=True)
+    class Moved(SolveResult):
+        seconds: float = 0.0
+
+        @property
+        def robot_time_s(self) -> float:
+            return self.seconds
+
+    def record(seed: int, status: SolveStatus, seconds: float) -> ComparisonRecord:
+        result = Moved(
+            status=status, plan=(), timing=SolveTiming(1.0, 0.0, 0.0, 0.0), seconds=seconds
+        )
+        return ComparisonRecord("idtmp", 11, seed, TASK, result)
+
+    some = [
+        record(0, SolveStatus.SUCCESS, 20.0),
+        record(1, SolveStatus.TIMEOUT, 0.0),
+        record(2, SolveStatus.TIMEOUT, 0.0),
+    ]
+    (row,) = summarise_rows(some)
+    assert row["robot_time_s"] == {"median": 20.0, "min": 20.0, "max": 20.0}
+    assert row["total_s"]["min"] == pytest.approx(1.0)  # compute still over every task
+    (none,) = summarise_rows([record(0, SolveStatus.TIMEOUT, 0.0)])
+    assert none["robot_time_s"]["median"] is None

@@ -103,6 +103,9 @@ STAT_KEYS = (
     "total_s", "task_s", "motion_s", "integration_s", "execution_s", "search_s", "encode_s",
     "robot_time_s", "tcp_path_length_m",
 )  # fmt: skip
+#: The statistics taken over the tasks that reached their goal only (a task that did not has no
+#: executed path: its 0 would pull the median down).
+PATH_KEYS = ("robot_time_s", "tcp_path_length_m")
 
 
 def parse_plan_lengths(text: str) -> tuple[int, ...]:
@@ -133,7 +136,8 @@ def parse_plan_lengths(text: str) -> tuple[int, ...]:
 
 def summarise_rows(records: Sequence[ComparisonRecord]) -> tuple[dict[str, Any], ...]:
     """One row per (system, plan length), by plan length, then in the order the systems ran:
-    time, robot-time and path-length statistics over seeds, success rate, counters."""
+    time statistics over seeds, robot-time and path-length statistics over the seeds that
+    reached their goal (:data:`PATH_KEYS`), success rate, counters."""
     tasks = [r.to_dict() for r in records]
     order = list(dict.fromkeys(r["system"] for r in tasks))  # the systems in the run's order
     keys = sorted(
@@ -145,7 +149,9 @@ def summarise_rows(records: Sequence[ComparisonRecord]) -> tuple[dict[str, Any],
         ok = [r for r in group if r["status"] == SolveStatus.SUCCESS.value]
         row: dict[str, Any] = {"system": system, "plan_length": n, "n_tasks": len(group)}
         for key in STAT_KEYS:
-            row[key] = stats(r[key] for r in group).to_dict()
+            # robot time and path exist only where the task was carried out: over those tasks
+            over = ok if key in PATH_KEYS else group
+            row[key] = stats(r[key] for r in over).to_dict()
         row["success_rate"] = len(ok) / len(group)
         row["n_timeouts"] = sum(r["status"] == SolveStatus.TIMEOUT.value for r in group)
         row["plan_lengths_executed"] = sorted({r["executed_plan_length"] for r in ok})
