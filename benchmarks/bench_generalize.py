@@ -4,9 +4,9 @@ Run: ``.venv/bin/python benchmarks/bench_generalize.py [--seeds 0-24] [--tasks-p
 Solves ``len(seeds) × tasks-per-seed`` generalisation tasks (default 25 × 20 = 500) with the cached
 default policy and the default executive (as ``dmptamp run --experiment generalize`` does), prints
 every failed task with its class (task status, the failing action's movement and its status, the
-colliding pair when there is one, the scene's cube size and height), then the failures counted by
-class and the totals: tasks, succeeded, actions at the first attempt, wall time and the median
-task time. Exits 1 when any task failed.
+colliding pair when there is one, the scene's cube size and height) and every action that needed
+more than one attempt, then the failures counted by class and the totals: tasks, succeeded,
+actions at the first attempt, wall time and the median task time. Exits 1 when any task failed.
 
 ``--workers N`` (N > 1) is for distributing the tasks over processes
 (``dmptamp.bench.distributed``); without that module the script says so and exits 2.
@@ -46,13 +46,13 @@ def parse_seeds(text: str) -> list[int]:
             first, last = (int(lo), int(hi)) if sep else (int(lo), int(lo))
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"--seeds: {part!r} is not a seed or a range like 0-24"
+                f"{part!r} is not a seed or a range like 0-24"
             ) from None
         if last < first:
-            raise argparse.ArgumentTypeError(f"--seeds: empty range {part!r}")
+            raise argparse.ArgumentTypeError(f"empty range {part!r}")
         seeds.extend(range(first, last + 1))
     if not seeds:
-        raise argparse.ArgumentTypeError("--seeds: no seeds given")
+        raise argparse.ArgumentTypeError("no seeds given")
     return seeds
 
 
@@ -119,6 +119,27 @@ def failure(record: TaskRecord) -> Failure:
     )
 
 
+def print_retries(record: TaskRecord) -> None:
+    """Every action of a task that needed more than one attempt, and why its first failed."""
+    for a in record.result.actions:
+        if a.ok and len(a.attempts) == 1:
+            continue
+        first = a.attempts[0]
+        bad = next((m for m in first.movements if not m.ok), None)
+        why = first.message or "the check after the place failed"
+        if bad is not None:
+            pair = _pair(bad)
+            hit = "" if pair is None else f", {pair[0]} hits {pair[1]}"
+            why = f"{bad.kind} {bad.status.value}{hit}: {bad.message}"
+        seed = record.spec.seed
+        print(
+            f"RETRY seed {seed[0]} task {seed[1]:02d}: action {a.index} {a.action.cube} "
+            f"{a.action.from_cell} -> {a.action.to_cell}, {len(a.attempts)} attempts "
+            f"({'ok' if a.ok else 'failed'}); first attempt: {why}",
+            flush=True,
+        )
+
+
 def print_failure(f: Failure) -> None:
     pair = "-" if f.pair is None else f"{f.pair[0]} hits {f.pair[1]}"
     print(
@@ -146,6 +167,7 @@ def run_serial(seeds: list[int], per_seed: int) -> list[TaskRecord]:
             flush=True,
         )
         for t in result.tasks:
+            print_retries(t)
             if not t.result.ok:
                 print_failure(failure(t))
         records.extend(result.tasks)

@@ -1,5 +1,7 @@
 """Scene configs: defaults of design.md §2 and the errors for bad scenes."""
 
+import dataclasses
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,8 @@ from hypothesis import strategies as st
 from dmptamp.bench.experiments import draw_variation
 from dmptamp.config import apply_overrides, load_toml
 from dmptamp.errors import ConfigError, RegistryError, SceneError
-from dmptamp.sim import CubeSpec, SceneConfig, SimSettings, World
+from dmptamp.sim import CubeSpec, SceneConfig, SimSettings, World, scene
+from dmptamp.sim import world as world_module
 
 
 def _generalisation_scene(rng: np.random.Generator) -> SceneConfig:
@@ -111,3 +114,61 @@ def test_bad_settings_are_rejected(override: str) -> None:
 def test_unknown_ik_solver_lists_the_valid_ones() -> None:
     with pytest.raises(RegistryError, match="analytic_ur5e, mink"):
         World(settings=SimSettings(ik_solver="trac_ik"))
+
+
+def _other_placement(config: SceneConfig) -> SceneConfig:
+    """``config`` with its cubes moved to the cells in reverse order and turned by 0.3 rad."""
+    cells = [c.cell for c in config.cubes][::-1]
+    cubes = tuple(
+        dataclasses.replace(c, cell=cell, yaw=0.3)
+        for c, cell in zip(config.cubes, cells, strict=True)
+    )
+    return dataclasses.replace(config, cubes=cubes)
+
+
+@pytest.mark.parametrize("seed", [None, 3])
+def test_a_model_compiled_for_other_cube_poses_is_placed_into_the_scenes_own_model(
+    seed: int | None,
+) -> None:
+    """place_cubes makes a model of the same structure equal, array for array, to the one
+    compiled from the scene itself (the standard scene, and a generalisation scene)."""
+    base = SceneConfig() if seed is None else _generalisation_scene(np.random.default_rng(seed))
+    other = _other_placement(base)
+    assert scene.structure_key(other) == scene.structure_key(base)
+    settings_ = SimSettings()
+    model = scene.build_spec(base, settings_).compile()
+    own = scene.build_spec(other, settings_).compile()
+    differing = [
+        name
+        for name in dir(own)
+        if not name.startswith("_")
+        and isinstance(getattr(own, name), np.ndarray)
+        and not np.array_equal(getattr(model, name), getattr(own, name))
+    ]
+    assert "body_pos" in differing and "qpos0" in differing
+    scene.place_cubes(model, other)
+    for name in differing:
+        np.testing.assert_array_equal(getattr(model, name), getattr(own, name), err_msg=name)
+    assert scene.structure_key(_generalisation_scene(np.random.default_rng(4))) != (
+        scene.structure_key(base)
+    )
+
+
+def test_worlds_of_one_scene_structure_share_one_compiled_model(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Worlds whose scenes differ only in where the cubes stand compile once; the compiled
+    models kept stay at most MAX_COMPILED, the least recently used dropped."""
+    monkeypatch.setattr(world_module, "_compiled_models", OrderedDict())
+    base = SceneConfig()
+    first, second = World(base), World(_other_placement(base))
+    cached = world_module._compiled_models
+    assert len(cached) == 1
+    (model,) = cached.values()
+    assert first.model is not model and second.model is not model  # private copies
+    np.testing.assert_array_equal(first.model.qpos0, model.qpos0)
+    assert not np.array_equal(second.model.qpos0, model.qpos0)
+    monkeypatch.setattr(world_module, "MAX_COMPILED", 1)
+    other = _generalisation_scene(np.random.default_rng(5))
+    world_module._compiled(other, SimSettings())
+    assert list(cached) == [(scene.structure_key(other), SimSettings())]

@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+import gc
+import weakref
 from typing import Any
 
 import numpy as np
 import pytest
 
-from dmptamp.bench.experiments import TaskSpec, Variation, make_tasks, run_specs, scene_config
+from dmptamp.bench.experiments import (
+    TaskSpec,
+    Variation,
+    make_tasks,
+    make_world,
+    run_specs,
+    scene_config,
+)
 from dmptamp.geometry import fold_yaw
+from dmptamp.sim.faults import FaultConfig
 from dmptamp.symbolic import PickPlace, Task
 from dmptamp.tamp import DmpTampSolver, SolveStatus
 from dmptamp.tamp.config import EncoderConfig, ExecutiveConfig, TampConfig
@@ -260,3 +270,26 @@ def test_cubes_across_the_thesis_ranges_pick_and_place_at_the_first_attempt(
     result = DmpTampSolver(policy).solve(task, world, np.random.default_rng(0))
     assert result.status is SolveStatus.SUCCESS, result.message
     assert all(a.first_attempt_success for a in result.actions)
+
+
+@pytest.mark.parametrize("faults", ["", "push,slip,block,noise,knock"])
+def test_a_solved_world_is_freed_when_its_last_reference_goes(policy: Any, faults: str) -> None:
+    """No reference cycle keeps a world (its two MuJoCo models, about 90 MB) alive after a
+    solve: with the cyclic garbage collector off, it is freed as soon as it is deleted (a world
+    in a cycle waits for a collection that its few Python objects rarely trigger, and a process
+    solving task after task held a dozen dead worlds)."""
+    spec, rng = make_tasks("standard", 1, seed=0)[0]
+    fault_config = FaultConfig.parse(faults, seed=0) if faults else None
+    solver = DmpTampSolver(policy, config=FAST)
+    gc.collect()
+    gc.disable()
+    try:
+        world = make_world(spec, fault_config)
+        result = solver.solve(spec.task, world, rng)
+        ref = weakref.ref(world)
+        del world
+        alive = ref() is not None
+    finally:
+        gc.enable()
+    assert result.actions
+    assert not alive

@@ -169,7 +169,11 @@ class FaultyWorld(World):
         self._pending: _Pending | None = None
         self._blocked_for: float | None = None  # the place whose target was already considered
         self._noise_logged = False
-        self.on_control = self._during_movement
+
+    def _control_update(self, t: float) -> None:
+        """Faults during a movement (:meth:`_during_movement`), then ``on_control``, if set."""
+        self._during_movement(t)
+        super()._control_update(t)
 
     # -- helpers ------------------------------------------------------------------------------
 

@@ -150,7 +150,11 @@ class Gripper:
         data: Its data.
         roles: Whose geoms are whose (the pads, the cubes).
         settings: Close, open and settle times; the grasp mode.
-        advance: Steps the physics a number of steps (the world's stepping, with its recorder).
+
+    Closing and opening step the physics through the ``advance`` they are given (the world's
+    stepping, with its recorder), not one kept here: a bound method of the world kept by its own
+    gripper would be a reference cycle, and a world in a cycle (its models, about 90 MB) is freed
+    only when the cyclic garbage collector happens to run, not when its last reference goes.
     """
 
     def __init__(
@@ -159,11 +163,9 @@ class Gripper:
         data: mujoco.MjData,
         roles: ContactRoles,
         settings: SimSettings,
-        advance: Callable[[int], object],
     ) -> None:
         self._model, self._data, self._roles = model, data, roles
         self._settings = settings
-        self._advance = advance
         self._tcp = model.site(scene.TCP_SITE).id
         self._base = model.body(scene.GRIPPER_BASE).id
         self._actuator = model.actuator(scene.GRIPPER_ACTUATOR).id
@@ -205,12 +207,13 @@ class Gripper:
     def _hold_arm(self) -> None:
         self._data.ctrl[self._arm_act] = self._data.qpos[self._arm_qpos]
 
-    def close(self) -> GraspResult:
-        """Close the gripper and detect the grasped cube by contacts on both pads."""
+    def close(self, advance: Callable[[int], object]) -> GraspResult:
+        """Close the gripper, stepping the physics with ``advance(n_steps)``, and detect the
+        grasped cube by contacts on both pads."""
         st, d = self._settings, self._data
         d.ctrl[self._actuator] = GRIPPER_CLOSED_CTRL
         self._hold_arm()
-        self._advance(round(st.close_time / st.timestep))
+        advance(round(st.close_time / st.timestep))
         left, right = pad_contacts(d.contact.geom[: d.ncon], self._roles)
         both = sorted(left & right)
         if len(both) != 1:
@@ -239,15 +242,16 @@ class Gripper:
         m.eq_data[eq, 10] = 1.0
         d.eq_active[eq] = 1
 
-    def open(self) -> GraspResult:
-        """Open the gripper and settle; report a cube that still sticks to the pads."""
+    def open(self, advance: Callable[[int], object]) -> GraspResult:
+        """Open the gripper and settle, stepping the physics with ``advance(n_steps)``; report a
+        cube that still sticks to the pads."""
         st, d = self._settings, self._data
         cube = self.state.held
         if cube is not None:
             d.eq_active[self._weld[cube]] = 0
         d.ctrl[self._actuator] = 0.0
         self._hold_arm()
-        self._advance(round((st.open_time + st.settle_time) / st.timestep))
+        advance(round((st.open_time + st.settle_time) / st.timestep))
         self.forget()
         if cube is not None and self.pads_touch(cube):
             self.state = GraspState(cube, self.cube_in_tcp(cube), None)

@@ -10,6 +10,8 @@ cones, ``impratio`` 10) on the combined model, since attaching keeps the parent'
 from __future__ import annotations
 
 import copy
+import dataclasses
+from collections.abc import Hashable
 
 import mujoco
 import numpy as np
@@ -84,6 +86,55 @@ def checker_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return out
 
 
+def structure_key(config: SceneConfig) -> Hashable:
+    """What a compiled scene depends on beyond where its cubes stand: every field of ``config``
+    and each cube's name, size, height and colour, but not its cell, offset or yaw.
+
+    Scenes with equal keys compile to models that differ only in the cubes' initial poses
+    (their bodies' frames and free joints' reference configurations), which :func:`place_cubes`
+    sets; e.g. every task of the ``standard`` experiment has one key.
+    """
+    cubes = tuple(
+        dataclasses.replace(c, cell=(0, 0), offset=(0.0, 0.0), yaw=0.0) for c in config.cubes
+    )
+    rest = tuple(
+        (f.name, getattr(config, f.name)) for f in dataclasses.fields(config) if f.name != "cubes"
+    )
+    return (rest, cubes)
+
+
+def cube_pose(config: SceneConfig, index: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``config.cubes[index]`` starts: its centre (3,) [m] and quaternion (4,) (w, x, y, z),
+    standing on the table in its cell."""
+    cube = config.cubes[index]
+    x, y = config.cube_centre(cube)
+    pos = np.array([x, y, config.table_height + cube.height / 2])
+    quat = np.array([np.cos(cube.yaw / 2), 0.0, 0.0, np.sin(cube.yaw / 2)])
+    return pos, quat
+
+
+def place_cubes(model: mujoco.MjModel, config: SceneConfig) -> None:
+    """Put the cubes of a model compiled from a scene of the same :func:`structure_key` where
+    ``config`` has them, in place: each cube body's frame and its free joint's reference and
+    spring configurations (``qpos0``, ``qpos_spring``), then the constants MuJoCo derives from
+    the reference configuration (``mj_setConst``: the welds' relative poses, inverse weights,
+    the cameras' and lights' reference centres of mass).
+
+    The result equals the model compiled from ``config`` itself, array for array
+    (``tests/sim/test_scene.py``).
+    """
+    for i, cube in enumerate(config.cubes):
+        pos, quat = cube_pose(config, i)
+        body = model.body(cube.name).id
+        adr = int(model.jnt_qposadr[model.joint(cube.name + "_free").id])
+        model.body_pos[body] = pos
+        model.body_quat[body] = quat
+        for qpos in (model.qpos0, model.qpos_spring):
+            qpos[adr : adr + 3] = pos
+            qpos[adr + 3 : adr + 7] = quat
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+
+
 def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
     """Build the whole scene as an ``MjSpec`` (not compiled).
 
@@ -153,13 +204,9 @@ def build_spec(config: SceneConfig, settings: SimSettings) -> mujoco.MjSpec:
             group=1,
         )
     # Cubes on free joints.
-    for cube in config.cubes:
-        x, y = config.cube_centre(cube)
-        body = world.add_body(
-            name=cube.name,
-            pos=[x, y, z0 + cube.height / 2],
-            quat=[np.cos(cube.yaw / 2), 0.0, 0.0, np.sin(cube.yaw / 2)],
-        )
+    for i, cube in enumerate(config.cubes):
+        pos, quat = cube_pose(config, i)
+        body = world.add_body(name=cube.name, pos=pos.tolist(), quat=quat.tolist())
         body.add_freejoint(name=cube.name + "_free")
         body.add_geom(
             name=cube.name,

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import functools
 import logging
 import math
-from collections.abc import Callable, Iterator
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -69,12 +69,34 @@ class Snapshot:
         return self.grasp.held
 
 
-@functools.lru_cache(maxsize=8)
-def _compiled(config: SceneConfig, settings: SimSettings) -> tuple[mujoco.MjModel, mujoco.MjModel]:
-    """Physics and checker models of a scene, compiled once per process and config (compiling
-    the robot's meshes takes most of a second; copying a model takes about a millisecond)."""
-    model = scene.build_spec(config, settings).compile()
-    return model, scene.checker_model(model)
+#: Compiled physics models kept, one per scene structure (:func:`dmptamp.sim.scene.structure_key`);
+#: each holds the robot's meshes, about 44 MB.
+MAX_COMPILED = 4
+_compiled_models: OrderedDict[tuple[Hashable, SimSettings], mujoco.MjModel] = OrderedDict()
+
+
+def _compiled(config: SceneConfig, settings: SimSettings) -> mujoco.MjModel:
+    """A private physics model of a scene: a copy of the one compiled for its structure, with the
+    cubes placed (:func:`dmptamp.sim.scene.place_cubes`).
+
+    Compiling the robot's meshes takes most of a second and its model about 44 MB; copying it
+    about a millisecond. Scenes that differ only in where the cubes stand (every task of the
+    ``standard`` experiment) share one compiled model; at most :data:`MAX_COMPILED` are kept,
+    the least recently used dropped first, so a process that builds worlds of ever new scenes
+    (the ``generalize`` experiment) holds a bounded number of them.
+    """
+    key = (scene.structure_key(config), settings)
+    model = _compiled_models.get(key)
+    if model is None:
+        model = scene.build_spec(config, settings).compile()
+        _compiled_models[key] = model
+        while len(_compiled_models) > MAX_COMPILED:
+            _compiled_models.popitem(last=False)
+    else:
+        _compiled_models.move_to_end(key)
+    out = copy.deepcopy(model)
+    scene.place_cubes(out, config)
+    return out
 
 
 class World(GroundingMixin, ExecutionMixin, ObservationMixin):
@@ -91,9 +113,9 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
     def __init__(self, config: SceneConfig | None = None, settings: SimSettings | None = None):
         self.config = config if config is not None else SceneConfig()
         self.settings = settings if settings is not None else SimSettings()
-        model, checker_model = _compiled(self.config, self.settings)
-        # private copies: the world writes to its models (welds, the held-cube proxy)
-        self.model = m = copy.deepcopy(model)
+        # a private copy: the world writes to its models (welds, the held-cube proxy)
+        self.model = m = _compiled(self.config, self.settings)
+        checker_model = scene.checker_model(m)
         self.data = mujoco.MjData(m)
         # views of the physics state kept at hand (MjData's arrays never move)
         self._site_xpos, self._site_xmat = self.data.site_xpos, self.data.site_xmat
@@ -137,7 +159,7 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
             pads_right=frozenset(m.geom(g).id for g in scene.RIGHT_PADS),
             cube_of_geom={g: n for n, g in self._cube_geom.items()},
         )  # fmt: skip
-        self.gripper = Gripper(m, self.data, self._roles, self.settings, self._advance)
+        self.gripper = Gripper(m, self.data, self._roles, self.settings)
         self._track_err = 0.0
         self._version = 0  # bumped whenever the physics state changes
         self._valid_ctx: tuple[tuple[int, str | None, Cell | None], CheckContext] | None = None
@@ -160,7 +182,7 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
         self._cell_centres = np.array([self.config.cell_centre(c) for c in self._cells])
         self._cell_index = {c: i for i, c in enumerate(self._cells)}
         self.checker = Checker(
-            m, copy.deepcopy(checker_model), self.cube_names, self._cells, self._cell_centres,
+            m, checker_model, self.cube_names, self._cells, self._cell_centres,
             self.config.cell_square_side, self.settings.sweep_margin, flange2tcp, base2world,
         )  # fmt: skip
         bad = unreachable_cells(self.config, self.arm)
@@ -455,11 +477,11 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
 
     def grasp(self) -> GraspResult:
         """Close the gripper and detect the grasped cube by contacts on both pads."""
-        return self.gripper.close()
+        return self.gripper.close(self._advance)
 
     def release(self) -> GraspResult:
         """Open the gripper and settle; report a cube that still sticks to the pads."""
-        return self.gripper.open()
+        return self.gripper.open(self._advance)
 
     # -- state --------------------------------------------------------------------------------
 

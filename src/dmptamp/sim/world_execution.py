@@ -95,8 +95,8 @@ class ExecutionMixin:
             k += 1
             if self._recorder is not None:
                 self._recorder.maybe_capture(self.render_array, d.time)
-            if self.on_control is not None and ctrls is not None:
-                self.on_control(d.time)
+            if ctrls is not None:
+                self._control_update(d.time)
             if ctrls is not None and d.ncon:
                 hit = self._unexpected_contact()
                 if hit is not None:
@@ -109,6 +109,14 @@ class ExecutionMixin:
         if refs is not None:
             self._track_err = track
         return None
+
+    def _control_update(self, t: float) -> None:
+        """After each control update of a movement, at simulated time ``t`` [s]: calls
+        ``on_control``, if set. A subclass that acts during movements overrides this instead of
+        setting ``on_control`` to a bound method of its own, which would put the world in a
+        reference cycle (freed only by the cyclic garbage collector, whenever that runs)."""
+        if self.on_control is not None:
+            self.on_control(t)
 
     def _tip_offset(self, cube: str) -> float:
         """XY distance of the TCP from a cube's centre [m]."""
