@@ -80,10 +80,10 @@ def _compiled(config: SceneConfig, settings: SimSettings) -> mujoco.MjModel:
     cubes placed (:func:`dmptamp.sim.scene.place_cubes`).
 
     Compiling the robot's meshes takes most of a second and its model about 44 MB; copying it
-    and placing the cubes a few tens of milliseconds. Scenes that differ only in where the cubes stand (every task of the
-    ``standard`` experiment) share one compiled model; at most :data:`MAX_COMPILED` are kept,
-    the least recently used dropped first, so a process that builds worlds of ever new scenes
-    (the ``generalize`` experiment) holds a bounded number of them.
+    and placing the cubes a few tens of milliseconds. Scenes that differ only in where the cubes
+    stand (every task of the ``standard`` experiment) share one compiled model; at most
+    :data:`MAX_COMPILED` are kept, the least recently used dropped first, so a process that
+    builds worlds of ever new scenes (the ``generalize`` experiment) holds a bounded number.
     """
     key = (scene.structure_key(config), settings)
     model = _compiled_models.get(key)
