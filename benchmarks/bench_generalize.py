@@ -8,8 +8,8 @@ colliding pair when there is one, the scene's cube size and height) and every ac
 more than one attempt, then the failures counted by class and the totals: tasks, succeeded,
 actions at the first attempt, wall time and the median task time. Exits 1 when any task failed.
 
-``--workers N`` (N > 1) is for distributing the tasks over processes
-(``dmptamp.bench.distributed``); without that module the script says so and exits 2.
+``--workers N`` (N > 1) runs the tasks on a local Ray of N processes
+(``dmptamp.bench.distributed``, the ``distributed`` extra).
 
 Wall times on the shared 2-core machine are noisy: quote medians.
 """
@@ -17,7 +17,6 @@ Wall times on the shared 2-core machine are noisy: quote medians.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import sys
 import time
@@ -174,6 +173,36 @@ def run_serial(seeds: list[int], per_seed: int) -> list[TaskRecord]:
     return records
 
 
+def run_distributed(seeds: list[int], per_seed: int, workers: int) -> list[TaskRecord]:
+    """The same tasks on a local Ray of ``workers`` processes (dmptamp.bench.distributed): one
+    Ray task per task, each worker warmed up once; the records equal the serial run's but for
+    the timings."""
+    from dmptamp.bench.compare_records import SystemSpec
+    from dmptamp.bench.distributed import Cluster, ray_session, run_specs_distributed
+
+    system = SystemSpec("dmptamp", "dmptamp", 0)
+    records: list[TaskRecord] = []
+    with ray_session(Cluster(workers)) as session:
+        print(f"Ray started in {session.start_s:.1f} s ({workers} workers)", flush=True)
+        for seed in seeds:
+            t0 = time.perf_counter()
+            specs = make_tasks("generalize", per_seed, seed)
+            result = run_specs_distributed(
+                "generalize", specs, system, session.cluster, seed=seed, session=session
+            )
+            ok = sum(t.result.ok for t in result.tasks)
+            print(
+                f"seed {seed}: {ok}/{len(result.tasks)} in {time.perf_counter() - t0:.1f} s",
+                flush=True,
+            )
+            for t in result.tasks:
+                print_retries(t)
+                if not t.result.ok:
+                    print_failure(failure(t))
+            records.extend(result.tasks)
+    return records
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=parse_seeds, default=parse_seeds("0-24"))
@@ -184,24 +213,14 @@ def main() -> int:
         parser.error(f"--tasks-per-seed must be >= 1, got {args.tasks_per_seed}")
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
-    if args.workers > 1:
-        if importlib.util.find_spec("dmptamp.bench.distributed") is None:
-            print(
-                "--workers > 1 needs dmptamp.bench.distributed (Ray), which this dmptamp does "
-                "not have; run with --workers 1",
-                file=sys.stderr,
-            )
-        else:
-            print(
-                "--workers > 1: dmptamp.bench.distributed is not wired into this benchmark yet; "
-                "run with --workers 1",
-                file=sys.stderr,
-            )
-        return 2
     n = len(args.seeds) * args.tasks_per_seed
     print(f"generalize: {len(args.seeds)} seeds x {args.tasks_per_seed} tasks = {n}", flush=True)
     t0 = time.perf_counter()
-    records = run_serial(args.seeds, args.tasks_per_seed)
+    records = (
+        run_serial(args.seeds, args.tasks_per_seed)
+        if args.workers == 1
+        else run_distributed(args.seeds, args.tasks_per_seed, args.workers)
+    )
     wall = time.perf_counter() - t0
     failures = [failure(t) for t in records if not t.result.ok]
     actions = [a for t in records for a in t.result.actions]
