@@ -86,7 +86,9 @@ def targets(result: dict, per_action_s: float) -> None:  # type: ignore[type-arg
         actions = float(np.median([t["executed_plan_length"] for t in ours_tasks]))
         projected = ours["task_s"]["median"] + actions * per_action_s
         ratio = classical["total_s"]["median"] / ours["total_s"]["median"]
-        robot_ok = ours["robot_time_s"]["median"] <= classical["robot_time_s"]["median"]
+        robot_ok = (ours["robot_time_s"]["median"] or 0.0) <= (
+            classical["robot_time_s"]["median"] or float("inf")
+        )
         print(
             f"  len {n:>2}: classical / dmptamp {ratio:.0f}x measured "
             f"(dmptamp {1e3 * ours['total_s']['median']:.1f} ms, task planning "
@@ -96,6 +98,11 @@ def targets(result: dict, per_action_s: float) -> None:  # type: ignore[type-arg
             f"robot time dmptamp {ours['robot_time_s']['median']:.2f} s vs classical "
             f"{classical['robot_time_s']['median']:.2f} s ({'met' if robot_ok else 'NOT met'})"
         )
+
+
+def _two(value: float | None) -> str:
+    """Two decimals, or "–" for a statistic with no value (no task reached its goal)."""
+    return "–" if value is None else f"{value:.2f}"
 
 
 def main() -> None:
@@ -132,7 +139,7 @@ def main() -> None:
             f"{r['system']:<16} {r['plan_length']:>3} {100 * r['success_rate']:>4.0f}% "
             f"{r['total_s']['median']:>10.4f} {r['task_s']['median']:>9.4f} "
             f"{r['motion_s']['median']:>9.4f} {r['integration_s']['median']:>9.4f} "
-            f"{r['robot_time_s']['median']:>8.2f} {r['tcp_path_length_m']['median']:>6.2f} "
+            f"{_two(r['robot_time_s']['median']):>8} {_two(r['tcp_path_length_m']['median']):>6} "
             f"{'' if smt is None else int(smt):>5} {'' if rrt is None else int(rrt):>5}"
         )
     print("\nwhere the IDTMP-style baseline's online time goes (share of the median total):")

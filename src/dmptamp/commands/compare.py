@@ -95,8 +95,8 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"{r['system']:<16} {r['plan_length']:>3} {100 * r['success_rate']:>7.0f}% "
             f"{r['total_s']['median']:>14.4f} {r['task_s']['median']:>9.4f} "
-            f"{r['motion_s']['median']:>9.4f} {r['robot_time_s']['median']:>10.2f} "
-            f"{r['tcp_path_length_m']['median']:>8.2f}"
+            f"{r['motion_s']['median']:>9.4f} {_median(r, 'robot_time_s'):>10} "
+            f"{_median(r, 'tcp_path_length_m'):>8}"
         )
     for entry in data["ratios"]:
         parts = [
@@ -111,3 +111,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {Path(args.out) / 'compare.json'}, compare.png and report.html")
     print(f"report: {report.resolve()}")
     return 0
+
+
+def _median(row: dict[str, Any], key: str) -> str:
+    """A row's median of ``key`` to 2 decimals, or "–" where no task reached its goal (robot
+    time and path exist only for those)."""
+    median = row[key]["median"]
+    return "–" if median is None else f"{median:.2f}"
