@@ -7,7 +7,9 @@ measured pair by pair with ``mj_geomDistance``, the table as the box it is.
 
 from __future__ import annotations
 
+import itertools
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -17,7 +19,7 @@ from dmptamp.sim import SceneConfig, Status, World
 from dmptamp.sim.kinematics import ur5e_frames
 from dmptamp.sim.motions import arch_path
 from dmptamp.sim.sweep import path_sweep_bounds
-from dmptamp.sim.validation import PICK_ZONE, SWEEP_EXTENT, CheckContext
+from dmptamp.sim.validation import PICK_ZONE, SLIDE, SWEEP_EXTENT, CheckContext
 
 
 @pytest.fixture(scope="module")
@@ -152,11 +154,17 @@ def _must_keep(world: World, ctx: CheckContext, qs0: np.ndarray) -> dict[str, ob
 
 
 def _reference_nearest(
-    world: World, ctx: CheckContext, q: np.ndarray, d: mujoco.MjData, rules: dict[str, object]
+    world: World,
+    ctx: CheckContext,
+    q: np.ndarray,
+    d: mujoco.MjData,
+    rules: dict[str, object],
+    slide: frozenset[int] = frozenset(),
 ) -> float:
     """The smallest exact distance at ``q`` of a robot geom (or the held cube) to the table or a
     cube, leaving out only the contacts allowed at ``q``; pairs whose bounding spheres are apart
-    cannot touch and are skipped."""
+    cannot touch and are skipped. ``slide``: cubes the held cube may be up to 2 SLIDE deep in
+    while in its lift square (their distance counts 2 SLIDE further)."""
     checker = world.checker
     m = checker.model
     _posed(world, ctx, q, d)
@@ -168,13 +176,15 @@ def _reference_nearest(
             if math.hypot(tcp[0] - pos[0], tcp[1] - pos[1]) < PICK_ZONE:
                 skip.add(m.geom(name).id)
     proxy = int(rules["proxy"])  # type: ignore[call-overload]
-    proxy_in_zone = False
+    proxy_in_zone = in_lift = False
     if ctx.held is not None:
         xy = d.geom_xpos[proxy][:2]
         for centre in (rules["lift"], rules["cell"]):
             if centre is not None:
                 gap = np.abs(xy - np.asarray(centre)[:2]).max()
-                proxy_in_zone |= bool(gap < float(rules["half"]))  # type: ignore[arg-type]
+                inside = bool(gap < float(rules["half"]))  # type: ignore[arg-type]
+                proxy_in_zone |= inside
+                in_lift |= inside and centre is rules["lift"]
     env = [checker.table, *(m.geom(n).id for n in world.cube_names if n != ctx.held)]
     ids, _ = checker.active_geoms(ctx.held is not None)
     nearest = np.inf
@@ -186,7 +196,10 @@ def _reference_nearest(
                 apart = np.linalg.norm(d.geom_xpos[g] - d.geom_xpos[e])
                 if apart - m.geom_rbound[g] - m.geom_rbound[e] > 0.01:
                     continue
-            nearest = min(nearest, mujoco.mj_geomDistance(m, d, g, e, 1.0, None))
+            dist = mujoco.mj_geomDistance(m, d, g, e, 1.0, None)
+            if g == proxy and e in slide and in_lift:
+                dist += 2 * SLIDE
+            nearest = min(nearest, dist)
     return nearest
 
 
@@ -263,6 +276,85 @@ def test_validation_never_passes_a_path_that_touches(
                 nearest_passed = min(nearest_passed, dist)
     assert n_passed >= 5 and n_failed >= 5, (n_passed, n_failed)
     assert nearest_passed < 0.05  # the passed paths come near things: the test has teeth
+
+
+@pytest.fixture(scope="module")
+def against() -> World:
+    """A world holding cube3 by a real grasp where it stands, cube6 set against its +X face
+    (touching: the pads close on its Y faces)."""
+    w = World()
+    cube = w.observe().cubes["cube3"]
+    w.move_cube("cube6", cube.pos[:2] + np.r_[0.04, 0.0], cube.yaw)
+    obs = w.observe()
+    pick = w.ik(arch_path(obs.tip, cube.pos, 0.07), cube.yaw)
+    assert w.execute(pick.qs, 1.5, pick_target="cube3").status is Status.SUCCESS
+    assert w.grasp().cube == "cube3"
+    return w
+
+
+def _tcp_line(w: World, *offsets: np.ndarray) -> np.ndarray:
+    """Joints along straight TCP lines from where it is through the given offsets [m]."""
+    pts = [w.tip_position()]
+    for off in offsets:
+        pts.append(pts[-1] + off)
+    line = np.vstack([np.linspace(a, b, 20) for a, b in itertools.pairwise(pts)])
+    ik = w.ik(line, w.tip_yaw())
+    assert ik.status is Status.SUCCESS
+    return ik.qs
+
+
+def test_a_held_cube_slides_up_along_the_cube_it_stood_against(against: World) -> None:
+    """Lifting straight up along a touching neighbour passes, and by MuJoCo's exact distances it
+    never goes more than 2 SLIDE into it, nor near anything else; random short moves from there
+    pass only while they keep that (some are rejected: the test can fail)."""
+    w = against
+    ctx = w.check_context()
+    m = w.checker.model
+    proxy, cube6 = m.geom("held_proxy").id, m.geom("cube6").id
+    d0 = w.checker.posed(w.q, ctx)
+    assert mujoco.mj_geomDistance(m, d0, proxy, cube6, 1.0, None) < 1e-4  # they touch
+    rng = np.random.default_rng(20)
+    paths = [_tcp_line(w, np.r_[0.0, 0.0, 0.06])]
+    while len(paths) < 16:
+        off = np.r_[rng.uniform(-0.006, 0.006, 2), rng.uniform(0.0, 0.05)]
+        paths.append(_tcp_line(w, off))
+    d = mujoco.MjData(m)
+    rules = _must_keep(w, ctx, paths[0][0])
+    passed = []
+    for qs in paths:
+        res = w.validate(qs)
+        if res.status is not Status.SUCCESS:
+            assert res.bodies == ("held:cube3", "cube6"), res.message
+            continue
+        passed.append(qs)
+        for i in range(len(qs) - 1):
+            for u in np.linspace(0.0, 1.0, 8, endpoint=i == len(qs) - 2):
+                q = qs[i] + u * (qs[i + 1] - qs[i])
+                dist = _reference_nearest(w, ctx, q, d, rules, frozenset({cube6}))
+                assert dist >= -1e-9, (i, u, dist)
+    assert passed and passed[0] is paths[0]  # the straight lift passes
+    assert 0 < len(passed) < len(paths)
+
+
+def test_sliding_is_allowed_only_up_along_the_neighbour_in_the_lift_square(
+    against: World,
+) -> None:
+    """Pushing the held cube into the neighbour fails, and so does sliding along its face out of
+    the lift square (lifted off the table first); without a lift square the touching start
+    fails as before."""
+    w = against
+    half = w.cell_square_side / 2 + 0.005
+    into = w.validate(_tcp_line(w, np.r_[0.005, 0.0, 0.0]))
+    assert into.status is Status.COLLISION and into.bodies == ("held:cube3", "cube6")
+    up = np.r_[0.0, 0.0, 0.01]
+    along = _tcp_line(w, up, np.r_[0.0, half + 0.005, 0.0])
+    assert w.validate(_tcp_line(w, up)).status is Status.SUCCESS
+    res = w.validate(along)
+    assert res.status is Status.COLLISION and res.bodies == ("held:cube3", "cube6")
+    assert res.i_step is not None and res.i_step > 20  # after the lift, leaving the square
+    ctx = replace(w.check_context(), lift_xy=None, lift_at_start=False)
+    res = w.checker.validate(_tcp_line(w, np.r_[0.0, 0.0, 0.06]), ctx)
+    assert res.status is Status.COLLISION and res.i_step == 0
 
 
 def _robot_points(world: World, q: np.ndarray, local: dict[int, np.ndarray]) -> np.ndarray:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from dmptamp.sim import SceneConfig, SimSettings, Status, World
+from dmptamp.sim.execution import ContactRoles, unexpected_contact
 from dmptamp.sim.motions import arch_path, transfer
 
 
@@ -165,3 +166,40 @@ def test_occupancy_and_partial_overlaps_match_a_reference() -> None:
         # reset for the next draw
         world._reset_to_home()
     assert seen_inside > 0 and seen_partial > 0
+
+
+def test_the_held_cube_may_touch_only_the_cubes_it_stood_against() -> None:
+    """Held cube 0 (geom 1) against cubes 1 and 2 (geoms 2, 3): a contact with a cube in
+    ``against`` ends nothing, any other still does."""
+    roles = ContactRoles(
+        robot=np.zeros(4, dtype=bool),
+        cube_index=np.array([-1, 0, 1, 2]),
+        table=0,
+        pads_left=frozenset(),
+        pads_right=frozenset(),
+        cube_of_geom={1: "a", 2: "b", 3: "c"},
+    )
+    to_b, to_c = np.array([[1, 2]]), np.array([[3, 1]])
+    assert unexpected_contact(to_b, roles, 0, -2, -2) == (1, 2)
+    assert unexpected_contact(to_b, roles, 0, -2, -2, (1,)) is None
+    assert unexpected_contact(to_b, roles, 0, -2, -2, (2,)) == (1, 2)
+    assert unexpected_contact(to_c, roles, 0, -2, -2, (1,)) == (1, 3)
+    assert unexpected_contact(np.array([[2, 3]]), roles, 0, -2, -2) is None  # not held
+
+
+def test_a_cube_grasped_against_a_neighbour_lifts_along_it(world: World) -> None:
+    """cube6 set against cube3: cube3 grasped where it stands lifts straight up along it (the
+    checker passes the lift, the contact watch lets the contact it starts with end), and cube6
+    stays where it stood."""
+    cube = world.observe().cubes["cube3"]
+    world.move_cube("cube6", cube.pos[:2] + np.r_[0.04, 0.0], cube.yaw)
+    before = world.observe().cubes["cube6"].pos
+    _pick(world, "cube3")
+    assert world.grasp().cube == "cube3"
+    up = world.tip_position() + np.array([0.0, 0.0, 0.06])
+    lift = world.ik(np.linspace(world.tip_position(), up, 30), world.tip_yaw())
+    assert world.validate(lift.qs).status is Status.SUCCESS
+    res = world.execute(lift.qs, 1.0)
+    assert res.status is Status.SUCCESS, res.message
+    assert world.held == "cube3"
+    np.testing.assert_allclose(world.observe().cubes["cube6"].pos, before, atol=2e-3)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from dmptamp.symbolic.task import PickPlace
-from dmptamp.tamp.records import AttemptRecord, MovementRecord, MovementStatus
+from dmptamp.tamp.records import AttemptRecord, MovementRecord, MovementStatus, ShapeTried
 from dmptamp.tamp.recovery import (
     PLACE_RAISE,
     Next,
@@ -63,6 +63,20 @@ def test_a_neighbour_in_the_grippers_way_is_cleared() -> None:
     assert decision.next is Next.CLEAR and decision.blocker == "b"
     action = clear_cell({"a": (0, 0), "b": (0, 1)}, CELLS, "b", (0, 0))
     assert action == PickPlace("b", (0, 1), (2, 2))  # the free cell furthest away
+
+
+def test_a_neighbour_every_place_shape_starts_against_is_cleared() -> None:
+    """Every shape hit the same cube at waypoint 0 with the held cube or the gripper: set the
+    cube down and move the neighbour away; an arm link or the table is no such case."""
+    for robot in ("held:a", "ur5e/gripper/left_spring_link"):
+        tried = tuple(ShapeTried((0.1 * k, 1.0), "collision", 0, (robot, "b")) for k in range(1, 4))
+        stuck = _move("place_free", MovementStatus.NO_VALID_SHAPE, ran=False, shapes_tried=tried)
+        decision = _decide(AttemptRecord(1, None, stuck), None, held="a")
+        assert decision.next is Next.CLEAR and decision.blocker == "b" and decision.set_down
+    for robot, other in (("ur5e/forearm_link", "b"), ("held:a", "table")):
+        tried = (ShapeTried((0.1, 1.0), "collision", 0, (robot, other)),)
+        stuck = _move("place_free", MovementStatus.NO_VALID_SHAPE, ran=False, shapes_tried=tried)
+        assert _decide(AttemptRecord(1, None, stuck), None, held="a").next is not Next.CLEAR
 
 
 def test_a_place_whose_pads_reach_the_table_lets_go_higher_once() -> None:

@@ -42,6 +42,7 @@ from dmptamp.sim._check_kernels import (
     I_PROXY,
     I_PROXY_ROW,
     I_RELEASED_COL,
+    I_SLIDE,
     I_TABLE,
     MAX_ROWS,
     ROW_F,
@@ -54,6 +55,7 @@ from dmptamp.sim._check_kernels import (
     T_WS_I,
     T_XMAT,
     T_XPOS,
+    _mj_geom_distance,
     _mj_kinematics,
     _mju_mat2quat,
     check_config,
@@ -164,7 +166,8 @@ def prepare(
     """Apply a context: the held-cube proxy into the checker model, the scene's kinematics once
     (the physics ``src_qpos``, the arm at ``q0``), then the workspace: the robot rows (the
     flange-rigid geoms' poses in the flange frame as the fingers stand), the environment cubes,
-    the scalars (the cubes' top, the zones, the flange bodies' extent)."""
+    the scalars (the cubes' top, the zones, the flange bodies' extent), and the cubes the held
+    cube may slide along."""
     su = setup_of(tab)
     wf = floats_at(tab[T_WS_F], tab[T_NWS_F])
     wi = ints_at(tab[T_WS_I], tab[T_NWS_I])
@@ -286,6 +289,17 @@ def prepare(
         wf[F_LIFT], wf[F_LIFT + 1] = c_gxpos[proxy, 0], c_gxpos[proxy, 1]
     wi[I_HAS_CELL] = req[Q_CELL]
     wf[F_CELL], wf[F_CELL + 1] = req_f[R_CELL], req_f[R_CELL + 1]
+    # the cubes the held cube stands against (within the margin) in its lift square at q0: it
+    # may slide up along them while in the square (check_config)
+    wi[I_SLIDE] = 0
+    if wi[I_HAS_LIFT]:
+        off = max(abs(c_gxpos[proxy, 0] - wf[F_LIFT]), abs(c_gxpos[proxy, 1] - wf[F_LIFT + 1]))
+        if off < wf[F_ZONE_HALF]:
+            margin = consts[C_MARGIN]
+            for c in range(min(k, 63)):
+                g = wi[i0 + 3 * MAX_ROWS + c]
+                if _mj_geom_distance(tab[T_M], tab[T_D], proxy, g, margin, 0) < margin:
+                    wi[I_SLIDE] |= 1 << c
 
 
 # -- entries called from Python (few arguments: the address table and the call's own) ---------

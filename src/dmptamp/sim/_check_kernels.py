@@ -23,6 +23,8 @@ The rules (documented on :meth:`dmptamp.sim.validation.Checker.validate`):
   primitives) when the distance of the geom's bounding sphere to the cube's box (a lower bound
   on their distance) is below the look-ahead, in order of that bound, until no pair left can be
   nearer than the nearest found;
+* a held cube within the margin of a cube at the first waypoint, in its lift square, may slide
+  along it while in the square: that pair's margin is -:data:`SLIDE`, steps 2 SLIDE near it;
 * conservative advancement per part (flange-rigid bodies, arm links) with their own sweep
   bounds, a step FAR times the one-sided safe one kept when both ends' clearances cover it.
 """
@@ -66,6 +68,11 @@ ARM_LOOKAHEAD = 0.15
 # margin: closed on a cube standing on the table, the 2F-85's pads are 3.9 mm above it) [m].
 TOUCH = 0.001
 PICK_ZONE = 0.015  # TCP within this of a pick target's centre (XY): contacts with it allowed [m]
+# Deepest a held cube may be in a cube it stood against (within the margin of it at the path's
+# first waypoint) while it slides up along it in its lift square, at a checked configuration;
+# steps of 2 SLIDE near it keep it within 2 SLIDE between checks [m]. MuJoCo's soft contacts
+# leave cubes pushed against each other a fraction of a millimetre into each other.
+SLIDE = TOUCH
 # The validation tries a step FAR times the one-sided safe one (kept if both ends' clearances
 # cover it); 1.5 took the fewest checks on the 8-move comparison tasks (2: 16, 1.3: 13, 1.5: 12)
 FAR = 1.5
@@ -104,6 +111,7 @@ I_HAS_LIFT = 5
 I_HAS_CELL = 6
 I_PROXY = 7  # the proxy's geom id
 I_TABLE = 8  # the table's geom id
+I_SLIDE = 9  # bit c set: the held cube may slide along environment column c in its lift square
 I_HEADER = 16
 
 # -- the address table --
@@ -267,15 +275,29 @@ def sphere_box_bound(s: Scene, r: int, c: int) -> float:  # pragma: no cover - c
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _lift_left(s: Scene) -> float:  # pragma: no cover - compiled
+    """How far the held cube's centre is inside its lift square, or <= 0 if not [m]."""
+    if not s.ih[I_HAS_LIFT]:
+        return -1.0
+    r = s.ih[I_PROXY_ROW]
+    off = max(abs(s.cen[r, 0] - s.fh[F_LIFT]), abs(s.cen[r, 1] - s.fh[F_LIFT + 1]))
+    return s.fh[F_ZONE_HALF] - off
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _slides(s: Scene, r: int, c: int) -> bool:  # pragma: no cover - compiled
+    """Whether row ``r`` is the held cube and may slide along environment column ``c``."""
+    return r == s.ih[I_PROXY_ROW] and r >= 0 and c < 63 and (s.ih[I_SLIDE] >> c) & 1 == 1
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _proxy_zone_left(s: Scene) -> float:  # pragma: no cover - compiled
     """How far the held cube's centre is inside its lift square or the target cell's square,
     or <= 0 if in neither [m]."""
     r = s.ih[I_PROXY_ROW]
     x, y = s.cen[r, 0], s.cen[r, 1]
     half = s.fh[F_ZONE_HALF]
-    left = -1.0
-    if s.ih[I_HAS_LIFT]:
-        left = half - max(abs(x - s.fh[F_LIFT]), abs(y - s.fh[F_LIFT + 1]))
+    left = _lift_left(s)
     if s.ih[I_HAS_CELL]:
         left = max(left, half - max(abs(x - s.fh[F_CELL]), abs(y - s.fh[F_CELL + 1])))
     return left
@@ -434,19 +456,34 @@ def check_config(
     zone_left = min(zone_left, cube_zone_left)
     cut_f, cut_a = (safety, safety) if hit_only else (LOOKAHEAD, ARM_LOOKAHEAD)
     count = _near_pairs(s, cut_f, cut_a, skip1, skip2)
+    lift_left = _lift_left(s) if s.ih[I_SLIDE] != 0 and p_row >= 0 else -1.0
     written = -1
     for o in range(count):
         rc = int(s.pair_rc[o])
         r, c = rc // s.k, rc % s.k
         fl = s.flange[r] > 0
         best = best_f if fl else best_a
-        if s.pair_lb[o] >= best:
+        # sliding along a cube it stood against, in its lift square: the pair's margin is -SLIDE
+        # (its clearance counts from there), steps of 2 SLIDE near it, capped at the square's edge
+        slide = lift_left > 0.0 and _slides(s, r, c)
+        shift = 0.0
+        if slide:
+            shift = safety + SLIDE
+            zone_left = min(zone_left, lift_left)
+            if s.pair_lb[o] + SLIDE < floor:  # lb: a lower bound on its distance
+                floor = 2.0 * SLIDE
+        if s.pair_lb[o] + shift >= best:
             continue  # no nearer than the nearest pair found
         if r != written:
             write_pose(s, r)
             written = r
         g, e = s.ids[r], s.env_ids[c]
         dist = _mj_geom_distance(s.m, s.d, g, e, best, 0)
+        if slide:
+            if dist < -SLIDE:
+                return g, e, 0.0, 0.0, floor
+            best_f = min(best_f, dist + shift)
+            continue
         if dist < safety:
             return g, e, 0.0, 0.0, floor
         if fl:
@@ -486,6 +523,8 @@ def config_clearance(s: Scene, q: np.ndarray) -> float:  # pragma: no cover - co
         if r != written:
             write_pose(s, r)
             written = r
+        if _slides(s, r, c) and _lift_left(s) > 0.0:
+            continue  # sliding up along the cube it stood against
         dist = _mj_geom_distance(s.m, s.d, s.ids[r], s.env_ids[c], nearest, 0)
         nearest = min(nearest, dist)
     return nearest

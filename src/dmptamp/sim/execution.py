@@ -61,16 +61,24 @@ class ContactRoles:
 
 
 def unexpected_contact(
-    geoms: np.ndarray, roles: ContactRoles, held: int, target: int, released: int
+    geoms: np.ndarray,
+    roles: ContactRoles,
+    held: int,
+    target: int,
+    released: int,
+    against: tuple[int, ...] = (),
 ) -> tuple[int, int] | None:
     """The first contact of the robot with the table or a cube (not the held one, the pick
-    target or the cube just released), or of the held cube with another cube.
+    target or the cube just released), or of the held cube with another cube (not one of
+    ``against``).
 
     Args:
         geoms: The contacts' geom pairs, shape (n, 2).
         roles: Whose geoms are whose.
         held: Index of the held cube, or a negative number for none (as ``target`` and
             ``released``: the cube being grasped, the cube the open gripper still surrounds).
+        against: Indices of the cubes the held cube may touch now (it stood against them and
+            slides up along them in its lift square).
 
     Returns:
         ``(robot or held-cube geom, the other geom)``, or None.
@@ -92,6 +100,8 @@ def unexpected_contact(
     )
     both_cubes = (cube[:, 0] >= 0) & (cube[:, 1] >= 0)
     hit_held = both_cubes & ((cube[:, 0] == held) | (cube[:, 1] == held))
+    if against:
+        hit_held &= ~(np.isin(cube[:, 0], against) | np.isin(cube[:, 1], against))
     bad = hit_robot | hit_held
     if not bad.any():
         return None

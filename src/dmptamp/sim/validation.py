@@ -19,11 +19,14 @@ both checks have clearance ≥ m and every configuration between is within m of 
 them. A step 1.5 times as long is kept where the far end's clearance covers the rest. Near an
 allowed contact the step is capped by the distance to the edge of its zone; while grasping or
 setting down a cube the gripper's margin to the table is :data:`TOUCH` (steps of 2 TOUCH near
-it). The loops run compiled (``_check_kernels``, ``_check_paths``, ``_check_context``): the robot
-is posed by its own DH forward kinematics (each checked geom keeps its pose in its link's frame;
-the cubes stand still during a check, so the scene's kinematics runs once per context), and a
-robot geom and a cube are measured exactly (``mj_geomDistance``) only when the distance of the
-geom's bounding sphere to the cube's box, a lower bound, is below the look-ahead.
+it); a held cube within the margin of a cube at the first waypoint, in its lift square, may
+slide along that cube while in the square, its margin to it -``SLIDE`` (steps of 2 SLIDE near
+it: never more than 2 SLIDE deep). The loops run compiled (``_check_kernels``, ``_check_paths``,
+``_check_context``): the robot is posed by its own DH forward kinematics (each checked geom
+keeps its pose in its link's frame; the cubes stand still during a check, so the scene's
+kinematics runs once per context), and a robot geom and a cube are measured exactly
+(``mj_geomDistance``) only when the distance of the geom's bounding sphere to the cube's box, a
+lower bound, is below the look-ahead.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from dmptamp.errors import SimError
 from dmptamp.sim import _check_context as ctx_kernels
 from dmptamp.sim import _check_kernels as kernels
 from dmptamp.sim import scene
-from dmptamp.sim._check_kernels import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE, TOUCH
+from dmptamp.sim._check_kernels import ARM_LOOKAHEAD, LOOKAHEAD, PICK_ZONE, SLIDE, TOUCH
 from dmptamp.sim.config import Cell
 from dmptamp.sim.kinematics import dh_frames
 from dmptamp.sim.results import Status, ValidationResult
@@ -46,6 +49,7 @@ __all__ = [
     "ARM_LOOKAHEAD",
     "LOOKAHEAD",
     "PICK_ZONE",
+    "SLIDE",
     "SWEEP_EXTENT",
     "TOUCH",
     "CheckContext",
@@ -368,6 +372,11 @@ class Checker:
     def forget(self) -> None:
         """Forget the applied context (a caller that wrote the workspace itself calls this)."""
         self._applied = None
+
+    @property
+    def zone_half(self) -> float:
+        """Half side of the held cube's lift and target squares [m]."""
+        return self._zone_half
 
     @property
     def extent(self) -> tuple[float, float]:

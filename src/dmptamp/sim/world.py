@@ -170,6 +170,7 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
         self._offscreen = Offscreen(m)
         self._pick_target: str | None = None  # during execute: contacts with it are expected
         self._released: str | None = None  # during execute: allowed near the TCP
+        self._against: tuple[int, ...] = ()  # during execute: the held cube may touch them
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)
@@ -406,8 +407,9 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
         The arm, the gripper and the held cube are checked against the table and the cubes,
         with a margin, except the cube to be grasped at the end of a pick and the cube just
         released at the start of the next movement (each while the TCP is within 15 mm of its
-        centre in XY), and the table under the held cube where it is lifted and in the target
-        cell at the end of a place.
+        centre in XY), the table under the held cube where it is lifted and in the target
+        cell at the end of a place, and a cube the held cube stands against where it is lifted
+        (it may slide up along it, ``SLIDE``: docs/sim.md).
 
         Args:
             qs: Joint trajectory, shape (n, 6) [rad].

@@ -51,6 +51,7 @@ class ExecutionMixin:
     _track_err: float
     _pick_target: str | None
     _released: str | None
+    _against: tuple[int, ...]
 
     if TYPE_CHECKING:  # the world's own
 
@@ -133,7 +134,32 @@ class ExecutionMixin:
         released = -2
         if self._released is not None and self._tip_offset(self._released) < PICK_ZONE:
             released = names.index(self._released)
-        return unexpected_contact(d.contact.geom[: d.ncon], self._roles, held, target, released)
+        against = self._against if self._in_lift_square() else ()
+        return unexpected_contact(
+            d.contact.geom[: d.ncon], self._roles, held, target, released, against
+        )
+
+    def _in_lift_square(self) -> bool:
+        """Whether the held cube's centre is inside the square it was lifted from (the checker's
+        lift square)."""
+        lift = self.gripper.state.grasp_xy
+        if self.held is None or lift is None:
+            return False
+        pos = self.data.xpos[self._cube_body[self.held]]
+        off = max(abs(pos[0] - lift[0]), abs(pos[1] - lift[1]))
+        return off < self.checker.zone_half
+
+    def _touching_held(self) -> tuple[int, ...]:
+        """The cubes the held cube touches now, in its lift square (it may slide up along
+        them, as the checker lets it: docs/sim.md), by index; () if none or outside."""
+        if not self._in_lift_square():
+            return ()
+        d = self.data
+        cube = self._roles.cube_index[d.contact.geom[: d.ncon]]
+        held = self.cube_names.index(self.held)  # type: ignore[arg-type]
+        pairs = cube[(cube[:, 0] >= 0) & (cube[:, 1] >= 0)]
+        found = {int(b) for a, b in pairs if a == held} | {int(a) for a, b in pairs if b == held}
+        return tuple(sorted(found))
 
     def execute(
         self,
@@ -201,9 +227,11 @@ class ExecutionMixin:
         ref, ctrl = tracking_reference(qs, t_way, st.control_dt, self._kd / self._kp)
         self._pick_target = pick_target
         self._released = released
+        self._against = self._touching_held()
         hit = self._advance(max(1, round(duration / st.timestep)), ctrl, ref)
         self._pick_target = None
         self._released = None
+        self._against = ()
         if hit is None and self.held is not None and self.gripper.slip() > st.slip_tolerance:
             self.data.ctrl[self._arm_act] = self.q  # dropped on the way: stop where the arm is
         elif hit is None:

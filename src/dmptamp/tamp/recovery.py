@@ -28,6 +28,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
+from dmptamp.sim.scene import GRIPPER_PREFIX
 from dmptamp.symbolic.task import Cell, PickPlace
 from dmptamp.tamp.records import AttemptRecord, MovementRecord, MovementStatus
 
@@ -134,8 +135,8 @@ def decide(
         return Decision(Next.RETRY, why, yaw_offset, place_raise=PLACE_RAISE)
     stuck_to = _lift_contact(last) if nothing_ran and last is not None else None
     if stuck_to is not None and held == action.cube:
-        # the held cube touches a neighbour where it stands: no lift can leave without
-        # touching it; set the cube back down and move the neighbour away
+        # the held cube (or the gripper) touches a neighbour where it stands: no lift can
+        # leave without touching it; set the cube back down and move the neighbour away
         why = f"{action.cube} touches {stuck_to} where it stands; moving {stuck_to} away"
         return Decision(Next.CLEAR, why, blocker=stuck_to, set_down=True)
     if nothing_ran:
@@ -165,15 +166,18 @@ def decide(
 
 
 def _lift_contact(move: MovementRecord) -> str | None:
-    """The cube every shape of a place hit with the held cube at its very first waypoint, if
-    one did (the held cube stands against it), else None."""
+    """The cube every shape of a place hit with the held cube or the gripper at its very first
+    waypoint, if one did, else None: the held cube stands against it further than the checker
+    lets it slide up along a neighbour (docs/sim.md), or the gripper is within the margin of
+    it where it stands (a cube set there under it)."""
     if move.kind == "pick" or not move.shapes_tried:
         return None
     hits = {s.bodies for s in move.shapes_tried if s.step == 0 and s.bodies is not None}
     if len(hits) != 1 or len(hits) != len({s.bodies for s in move.shapes_tried}):
         return None
-    held, other = next(iter(hits))
-    return other if held.startswith("held:") and other != "table" else None
+    robot, other = next(iter(hits))
+    near = robot.startswith("held:") or robot.startswith(GRIPPER_PREFIX)
+    return other if near and other != "table" else None
 
 
 def _failure(attempt: AttemptRecord) -> str:
