@@ -499,7 +499,8 @@ def config_clearance(s: Scene, q: np.ndarray) -> float:  # pragma: no cover - co
     """The smallest distance of the robot and the held cube to the table and the cubes at
     ``q``, capped at :data:`LOOKAHEAD` (exact below it), leaving out the contacts a grasp or a
     set-down makes on purpose: the gripper and the held cube against the table inside a grasp
-    zone, the pick target and the cube just released while the TCP is inside theirs [m]."""
+    zone, the pick target and the cube just released while the TCP is inside theirs, the held
+    cube against the cubes it slides along inside its lift square [m]."""
     pose_rows(s, q)
     nearest = LOOKAHEAD
     in_zone = grasp_zone_left(s) > 0.0
