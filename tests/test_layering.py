@@ -115,3 +115,16 @@ def test_the_facade_lists_exactly_what_it_exports() -> None:
     import dmptamp
 
     assert set(dmptamp.__all__) == {"__version__", *dmptamp._EXPORTS}
+
+
+#: the structure's bar: one concept per module, none of them longer than this
+MAX_MODULE_LINES = 700
+
+
+def test_no_module_is_longer_than_the_bar() -> None:
+    long = [
+        f"{path.relative_to(SRC)}: {n} lines"
+        for path in sorted(SRC.rglob("*.py"))
+        if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES
+    ]
+    assert not long, f"split by concept (at most {MAX_MODULE_LINES} lines): " + ", ".join(long)
