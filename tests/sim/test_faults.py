@@ -66,6 +66,17 @@ def test_a_block_fills_the_target_cell_as_the_place_is_checked() -> None:
     assert world.true_observation().occupancy[(2, 2)] == event.cube
 
 
+def test_a_block_puts_no_cube_into_the_grippers_reach() -> None:
+    """The cell the gripper has just picked from is free, but a cube put there would land in
+    the gripper: no fault, as for a push."""
+    world = _world("block", block_rate=1.0)
+    cell = world.observe().placement()["cube3"]
+    _pick(world, "cube3")
+    world.check_context(held="cube3", place_cell=cell)
+    assert world.events == []
+    assert world.true_observation().occupancy.get(cell) in (None, "cube3")
+
+
 def test_noise_changes_what_is_seen_not_the_world() -> None:
     world = _world("noise", noise_mm=2.0)
     true = world.true_observation()

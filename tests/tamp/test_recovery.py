@@ -65,6 +65,23 @@ def test_a_neighbour_in_the_grippers_way_is_cleared() -> None:
     assert action == PickPlace("b", (0, 1), (2, 2))  # the free cell furthest away
 
 
+def test_a_pick_that_could_not_run_clears_a_neighbour_seen_before_it() -> None:
+    """A pick that stopped before anything ran leaves no observation after it; the placement
+    seen before it says whether the cube in the way stands on a cell (it can be moved)."""
+    blocked = _move(
+        "pick",
+        MovementStatus.GOAL_INFEASIBLE,
+        ran=False,
+        goal_collision=("ur5e/gripper/right_follower", "b"),
+    )
+    attempt = AttemptRecord(1, blocked)
+    assert _decide(attempt, None, yaw_offset=math.pi / 2).next is Next.ABORT
+    seen = _decide(attempt, None, yaw_offset=math.pi / 2, before={"b": (0, 1)})
+    assert seen.next is Next.CLEAR and seen.blocker == "b"
+    off_cell = _decide(attempt, None, yaw_offset=math.pi / 2, before={"a": (0, 0)})
+    assert off_cell.next is Next.ABORT  # b stands on no cell: not a pickplace to make
+
+
 def test_a_neighbour_every_place_shape_starts_against_is_cleared() -> None:
     """Every shape hit the same cube at waypoint 0 with the held cube or the gripper: set the
     cube down and move the neighbour away; an arm link or the table is no such case."""

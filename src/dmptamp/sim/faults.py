@@ -5,7 +5,8 @@ A :class:`FaultyWorld` is a :class:`~dmptamp.sim.World` that, seeded and at conf
 * **push** — displaces a resting cube (not held) between movements, by a random distance in a
   random direction, sometimes into another cell;
 * **slip** — opens the gripper partway through a place: the held cube drops while it is carried;
-* **block** — puts another cube into the target cell of a place as the place is planned;
+* **block** — puts another cube into the target cell of a place as the place is planned
+  (not when it would land in the gripper's reach or on another cube, the rule a push follows);
 * **noise** — adds Gaussian error to every observed cube position (σ in mm) and yaw;
 * **knock** — nudges a resting cube near the gripper while a movement runs.
 
@@ -301,8 +302,11 @@ class FaultyWorld(World):
         if not candidates:
             return
         cube = candidates[int(self._rng.integers(len(candidates)))]
+        centre = np.asarray(self.cell_centre(cell))
+        if self._collides(cube, centre):
+            return  # as for a push: no cube lands in the gripper or on another cube (no fault)
         before = placed
-        self.move_cube(cube, self.cell_centre(cell), 0.0)
+        self.move_cube(cube, centre, 0.0)
         self._log("block", cube, f"put {cube} into the target cell {cell}", before)
 
     def execute(self, qs: np.ndarray, duration: float = 2.0, **kwargs: Any) -> ExecutionResult:

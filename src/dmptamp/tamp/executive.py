@@ -263,6 +263,7 @@ class DmpTampSolver:
                 attempts_left=ex.max_attempts - i_attempt,
                 yaw_offset=yaw_offset,
                 place_raise=place_raise,
+                before=current.placement(),
             )
             if decision.next is not Next.DONE:
                 retries += 1

@@ -88,6 +88,7 @@ def decide(
     attempts_left: int,
     yaw_offset: float,
     place_raise: float = 0.0,
+    before: Mapping[str, Cell] | None = None,
 ) -> Decision:
     """The next step after ``attempt`` (module docstring).
 
@@ -101,6 +102,8 @@ def decide(
         attempts_left: Attempts the action may still make.
         yaw_offset: The goal-yaw offset this attempt used.
         place_raise: How high above the table this attempt set the cube down [m].
+        before: The placement observed before the attempt (what a pick that could not run
+            found around its cube), or None.
     """
     if observed is not None and attempt.observed_matches_plan and held is None:
         place = attempt.place
@@ -148,10 +151,11 @@ def decide(
         detail = last.message or last.status.value
         if last.goal_collision is not None:
             robot, other = last.goal_collision
+            around = observed if observed is not None else before
             if (
                 last.kind == "pick"
-                and observed is not None
-                and other in observed
+                and around is not None
+                and other in around
                 and other != action.cube
                 and not robot.startswith("held:")
             ):
