@@ -371,9 +371,11 @@ def _check_comparison_section(page: Any, compare: dict[str, Any]) -> None:
             f"{table} tbody tr", f"rows => rows.map(r => [r.cells[{i}].dataset.v, "
             f"r.cells[{i}].innerText.split('\\n')[0]])"
         )  # fmt: skip
+        # a row where no task reached its goal (the constructed idtmp timeout) has no median
         medians = [r[key]["median"] for r in compare["rows"]]
-        assert [float(v) for v, _ in cells] == medians
-        assert [text for _, text in cells] == [f"{m:.2f}" for m in medians]
+        assert None in medians and any(m is not None for m in medians)
+        assert [None if v is None else float(v) for v, _ in cells] == medians
+        assert [text for _, text in cells] == ["–" if m is None else f"{m:.2f}" for m in medians]
     labels = page.locator("section.compare table.ratios tbody td:first-child").all_inner_texts()
     keys = list(dict.fromkeys(k for e in compare["ratios"] for k in e if k != "plan_length"))
     assert labels == [ratio_label(k) for k in keys] and len(keys) == 3

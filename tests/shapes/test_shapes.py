@@ -169,8 +169,10 @@ def test_lockstep_runs_equal_solo_runs() -> None:
     together = build_library(dmp, PI2Config(), lib_cfg, np.random.default_rng(9), lockstep=True)
     assert [r.n_updates for r in solo.runs] == [r.n_updates for r in together.runs]
     assert len({r.n_updates for r in solo.runs}) > 1  # runs stop at different updates
-    assert np.array_equal(solo.dataset.weights, together.dataset.weights)
-    assert np.array_equal(solo.dataset.rc, together.dataset.rc)
+    # the same updates; the weights to rounding (numpy's batched and single products may sum
+    # in different orders, which numpy 2.4 does on this machine)
+    np.testing.assert_allclose(solo.dataset.weights, together.dataset.weights, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(solo.dataset.rc, together.dataset.rc, rtol=0, atol=1e-12)
 
 
 def test_rc_between_sees_a_dip_between_the_checkpoints() -> None:
@@ -259,8 +261,8 @@ def test_target_runs_meet_their_targets_whatever_the_pool() -> None:
     # a run's result does not depend on the pool it shares (sizes 1, 4, all)
     for pool in (1, 9):
         other = _target_runs(pool=pool)
-        np.testing.assert_array_equal(other.weights, runs.weights)
         np.testing.assert_array_equal(other.n_updates, runs.n_updates)
+        np.testing.assert_allclose(other.weights, runs.weights, rtol=0, atol=1e-12)
     ds = runs.to_dataset()
     assert ds.n_samples == 9 and ds.run.tolist() == list(range(9))
     # the compiled cost (used from 100 runs on) walks the same runs
