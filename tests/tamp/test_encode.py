@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from dmptamp.tamp.config import EncoderConfig
@@ -208,6 +208,14 @@ def test_continuous_steepness_in_encode_place() -> None:
     heights=st.lists(st.floats(0.032, 0.112), min_size=10, max_size=10),
     carried=st.integers(-1, 9),
     seed=st.integers(0, 2**16),
+)
+@example(  # np.hypot and math.hypot differed by an ulp here (the rule now uses math.hypot)
+    start=(0.0, 0.2512339969748856),
+    goal=(0.4733352638610391, -0.04035049263843493),
+    cubes=[(0.0, 0.0, 0.03125, 0.0)],
+    heights=[0.0625] * 10,
+    carried=0,
+    seed=0,
 )
 def test_the_compiled_pass_over_arrays_encodes_as_the_numpy_rule(
     start: tuple[float, float],

@@ -111,7 +111,8 @@ def round_half_away(x: float) -> int:
 
 def _frame(start_xy: np.ndarray, goal_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     delta = np.asarray(goal_xy, dtype=float)[:2] - np.asarray(start_xy, dtype=float)[:2]
-    l_d = float(np.hypot(delta[0], delta[1]))
+    # math.hypot as encode_place_arrays (np.hypot may differ from it by an ulp)
+    l_d = math.hypot(float(delta[0]), float(delta[1]))
     if not np.isfinite(l_d) or l_d <= 0.0:
         raise EncodeError(f"start and goal coincide in XY (l_D = {l_d}); nothing to encode")
     u = delta / l_d
