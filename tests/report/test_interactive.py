@@ -10,8 +10,10 @@ comparison built from the real records. The browser is Debian's ``chromium`` dri
 
 from __future__ import annotations
 
+import base64
 import json
 import re
+import shutil
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -230,6 +232,22 @@ def test_a_comparison_alone_makes_a_page(
     assert (tmp_path / "compare.png").exists()
 
 
+def test_the_html_file_alone_holds_its_figures_and_video(tmp_path: Path) -> None:
+    """Figures and video are embedded as data URIs, byte for byte the files written beside the
+    page (which each figure links to)."""
+    bare = {"experiment": "bare", "tasks": [{"name": "t0", "plan_length": 2}]}
+    video = b"\x00\x00\x00\x18ftypmp42 not a real film, only bytes to embed"
+    (tmp_path / "video.mp4").write_bytes(video)
+    text = write_report(tmp_path, [bare], video="video.mp4").read_text(encoding="utf-8")
+    sources = re.findall(r"<(?:img|video)[^>]* src='([^']*)'", text)
+    assert len(sources) == 3 and all(src.startswith("data:") for src in sources)
+    files = {"image/png": ["inputs_bare.png", "timing.png"], "video/mp4": ["video.mp4"]}
+    for mime, names in files.items():
+        embedded = [s for s in sources if s.startswith(f"data:{mime};base64,")]
+        decoded = [base64.b64decode(s.split(",", 1)[1]) for s in embedded]
+        assert decoded == [(tmp_path / n).read_bytes() for n in names]
+
+
 def test_report_keeps_working_without_optional_fields(tmp_path: Path) -> None:
     """A results dict with only a name and bare tasks still gives a page (read defensively)."""
     bare = {"experiment": "bare", "tasks": [{"name": "t0"}, {"name": "t1", "actions": [{}]}]}
@@ -338,6 +356,15 @@ def test_report_in_chromium(
     _check_comparison_section(page, compare)
 
     page.screenshot(path=str(tmp_path / "report.png"), full_page=True)
+    # the HTML file alone, away from its PNGs, still shows every figure
+    alone = tmp_path / "alone" / "report.html"
+    alone.parent.mkdir()
+    shutil.copy(path, alone)
+    page.goto(alone.as_uri())
+    page.wait_for_selector("html[data-ready='1']", timeout=5000)
+    page.wait_for_load_state("load")
+    sizes = page.eval_on_selector_all("img", "els => els.map(e => e.complete && e.naturalWidth)")
+    assert len(sizes) >= 3 and all(w and w > 100 for w in sizes), sizes
     assert (tmp_path / "report.png").stat().st_size > 10_000
     width = page.evaluate("document.documentElement.scrollWidth")
     assert width <= 1280, f"horizontal overflow: {width} px"

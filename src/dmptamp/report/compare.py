@@ -436,7 +436,8 @@ def comparison_html(result: Mapping[str, Any], png_name: str) -> str:
 
     Args:
         result: A ``compare.json`` dict.
-        png_name: File name of the figure (relative to the HTML page).
+        png_name: The figure's image source: a ``data:`` URI (the report embeds it) or a file
+            name relative to the page.
 
     Returns:
         HTML (a ``<section>``; styles are left to the page).

@@ -1,8 +1,8 @@
 """The HTML report of one or more experiments: summary beside the thesis, tasks, figures, video.
 
 One page per run, ``report.html``, that opens from disk: no server and no external resources. It
-references only files written next to it (the figures as PNGs, an optional MP4) and embeds the
-run's data (the ``results.json`` dicts and, for a comparison, the ``compare.json`` dict) as JSON,
+embeds its figures (PNG) and its optional video (MP4) as ``data:`` URIs and the run's data
+(the ``results.json`` dicts and, for a comparison, the ``compare.json`` dict) as JSON,
 read by the page's own plain JavaScript (:mod:`dmptamp.report.page`): sortable and filterable task
 tables, each task expandable to its plan, actions, attempts, movements and every shape tried, and
 clickable scatters that lead from a point to the task or action behind it. A run with injected
@@ -11,9 +11,9 @@ its tasks expand to their faults and the executive's response. Without JavaScrip
 fault and task tables and the figures are plain HTML. The thesis's numbers are those of
 design.md §9 (Urbaniak 2021, Figs. 3.8/3.9, Table 3.4, the online-timing plots).
 
-Figures stay PNG files beside the page rather than data URIs: the page already comes with its
-video and its ``results.json``, so the output directory is what one shares; PNG files keep the
-HTML small and every figure openable on its own.
+The HTML file alone is the report: it can be mailed or attached on its own. The PNG and MP4
+files are also written beside it, and each embedded figure links to its file, which opens on its
+own.
 """
 
 from __future__ import annotations
@@ -34,9 +34,11 @@ from dmptamp.report.faults import (
     fault_summary_html,
     has_faults,
 )
-from dmptamp.report.page import json_script, page_css, page_script
+from dmptamp.report.page import data_uri, json_script, page_css, page_script
 from dmptamp.report.plots import plot_inputs, plot_timing
 from dmptamp.tamp.records import OFFLINE_STAGES
+
+PNG = "image/png"
 
 #: The thesis's results (design.md §9), by experiment; None where the thesis gives no figure.
 THESIS: dict[str, dict[str, Any]] = {
@@ -393,7 +395,7 @@ def write_report(
         results_list: ``results.json`` dicts, one per experiment (may be empty for a page with
             only a comparison).
         title: Page title.
-        video: File name (relative to ``out_dir``) of an MP4 to embed, if any.
+        video: File name (in ``out_dir``) of an MP4 to embed, if any.
         extra_sections: HTML fragments appended (e.g. a comparison section made elsewhere).
         notes: Plain-text notes listed under the summary.
         comparison: A ``compare.json`` dict: its section (figure ``compare.png``, written here
@@ -485,14 +487,15 @@ def write_report(
         png = f"inputs_{name}.png"
         plot_inputs(res, out / png)
         figures.append(
-            f"<figure><a href='{html.escape(png)}'><img src='{html.escape(png)}' "
+            f"<figure><a href='{html.escape(png)}'><img src='{data_uri(out / png, PNG)}' "
             f"alt='(r_c, r_L) inputs of {html.escape(name)}'></a><figcaption>"
             f"{html.escape(name)}: policy inputs (cf. thesis Figs. 3.8/3.9)</figcaption></figure>"
         )
     if runs:
         plot_timing(runs, out / "timing.png")
         figures.append(
-            "<figure><a href='timing.png'><img src='timing.png' alt='timing against plan "
+            f"<figure><a href='timing.png'><img src='{data_uri(out / 'timing.png', PNG)}' "
+            "alt='timing against plan "
             "length'></a><figcaption>Online compute and task planning against plan length"
             "</figcaption></figure>"
         )
@@ -503,7 +506,8 @@ def write_report(
     if video:
         parts += [
             "<h2 id='video'>Video of one task</h2>",
-            f"<video controls preload='metadata' width='640' src='{html.escape(video)}'></video>",
+            f"<video controls preload='metadata' width='640' "
+            f"src='{data_uri(out / video, 'video/mp4')}'></video>",
             f"<p class='note'><a href='{html.escape(video)}'>{html.escape(video)}</a></p>",
         ]
     parts.extend(extra_sections)
@@ -514,7 +518,7 @@ def write_report(
             plot_comparison(comparison, out / "compare.png")
         parts += [
             "<div id='comparison'></div>",
-            comparison_html(comparison, "compare.png"),
+            comparison_html(comparison, data_uri(out / "compare.png", PNG)),
             "<h3>Every comparison task</h3>",
             interactive_table(_records(comparison, "tasks"), COMPARE_COLUMNS, kind="compare"),
         ]

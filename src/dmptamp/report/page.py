@@ -1,6 +1,7 @@
 """The report page's own style sheet and script, and the safe embedding of its data.
 
-The page is one HTML file that opens from disk: no server, no external resources, no library.
+The page is one HTML file that opens from disk: no server, no external resources, no library;
+its figures and video are embedded as ``data:`` URIs (:func:`data_uri`).
 The style sheet and the script are package data (``dmptamp/report/assets``), read with
 :mod:`importlib.resources` and embedded in the page. The script is plain JavaScript (about
 35 kB) in parts, one file per part of the page, joined in :data:`SCRIPT_PARTS`'s order into the
@@ -31,11 +32,13 @@ the static task tables that :mod:`dmptamp.report.html` writes.
 
 from __future__ import annotations
 
+import base64
 import functools
 import json
 import math
 from collections.abc import Mapping
 from importlib.resources import files
+from pathlib import Path
 from typing import Any
 
 #: Element id of the embedded data block.
@@ -103,3 +106,9 @@ def page_script() -> str:
     """The page's script: :data:`SCRIPT_PARTS` joined inside one strict-mode function."""
     body = "\n".join(_asset(name) for name in SCRIPT_PARTS)
     return '\n(function () {\n"use strict";\n' + body + "})();\n"
+
+
+def data_uri(path: str | Path, mime: str) -> str:
+    """The file at ``path`` as a base64 ``data:`` URI of type ``mime``, to embed in the page (an
+    image's or a video's ``src``), so that the HTML file alone shows everything."""
+    return f"data:{mime};base64,{base64.b64encode(Path(path).read_bytes()).decode('ascii')}"
