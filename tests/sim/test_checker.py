@@ -357,6 +357,65 @@ def test_sliding_is_allowed_only_up_along_the_neighbour_in_the_lift_square(
     assert res.status is Status.COLLISION and res.i_step == 0
 
 
+@pytest.fixture(scope="module")
+def beside() -> World:
+    """A world holding cube3 by a real grasp where it stands, cube6 turned 45° beside its +X
+    face so that a finger geom, not the held cube, is within the margin of it."""
+    w = World()
+    cube = w.observe().cubes["cube3"]
+    w.move_cube("cube6", cube.pos[:2] + np.r_[0.042, 0.035], cube.yaw + math.pi / 4)
+    obs = w.observe()
+    pick = w.ik(arch_path(obs.tip, cube.pos, 0.07), cube.yaw)
+    assert w.execute(pick.qs, 1.5, pick_target="cube3").status is Status.SUCCESS
+    assert w.grasp().cube == "cube3"
+    return w
+
+
+def _gripper_distance(w: World, ctx: CheckContext, q: np.ndarray, d: mujoco.MjData) -> float:
+    """The smallest exact distance of the gripper's checked geoms (not the held cube) to cube6
+    at ``q`` [m]."""
+    checker = w.checker
+    m = checker.model
+    _posed(w, ctx, q, d)
+    ids, flange = checker.active_geoms(True)
+    proxy, cube6 = m.geom("held_proxy").id, m.geom("cube6").id
+    return min(
+        mujoco.mj_geomDistance(m, d, int(g), cube6, 1.0, None)
+        for g in ids[flange].tolist()
+        if g != proxy
+    )
+
+
+def test_the_gripper_slides_up_along_a_cube_it_stood_within_the_margin_of(beside: World) -> None:
+    """Lifting straight up with a finger within the margin of a neighbour passes and never takes
+    the gripper more than SLIDE below where it stood (nor the held cube near it); pushed towards
+    the neighbour or without a lift square, the start fails as before."""
+    w = beside
+    ctx = w.check_context()
+    d = mujoco.MjData(w.checker.model)
+    q0 = w.q.copy()
+    start = _gripper_distance(w, ctx, q0, d)
+    margin = w.settings.sweep_margin
+    assert 0.0 < start < margin  # within the margin, not touching
+    m = w.checker.model
+    held = mujoco.mj_geomDistance(m, w.checker.posed(q0, ctx), m.geom("held_proxy").id,
+                                  m.geom("cube6").id, 1.0, None)  # fmt: skip
+    assert held > margin  # the held cube is not: only the gripper's rule applies
+    assert w.checker.slides_along(ctx) == ("cube6",)
+    lift = _tcp_line(w, np.r_[0.0, 0.0, 0.06])
+    assert w.validate(lift).status is Status.SUCCESS
+    for i in range(len(lift) - 1):
+        for u in np.linspace(0.0, 1.0, 8, endpoint=i == len(lift) - 2):
+            q = lift[i] + u * (lift[i + 1] - lift[i])
+            assert _gripper_distance(w, ctx, q, d) >= start - SLIDE - 1e-9, (i, u)
+    towards = w.validate(_tcp_line(w, np.r_[0.004, 0.004, 0.0]))
+    assert towards.status is Status.COLLISION and towards.bodies is not None
+    assert towards.bodies[1] == "cube6"
+    plain = replace(ctx, lift_xy=None, lift_at_start=False)
+    res = w.checker.validate(lift, plain)
+    assert res.status is Status.COLLISION and res.i_step == 0
+
+
 def _robot_points(world: World, q: np.ndarray, local: dict[int, np.ndarray]) -> np.ndarray:
     """World positions of points fixed in the checked robot geoms (``local``: geom -> points in
     its frame), the arm at ``q``."""

@@ -11,6 +11,7 @@ from dmptamp.sim import kinematics as kin
 from dmptamp.sim.ik import flange_targets
 from dmptamp.sim.motions import Motion, arch_path, ground_motion
 from dmptamp.sim.observe import observe
+from dmptamp.sim.results import Grounding
 
 
 @pytest.fixture(scope="module")
@@ -196,3 +197,32 @@ def test_one_compiled_observation_equals_the_array_rule(seed: int) -> None:
     np.testing.assert_allclose(
         got.arrays.corners, np.stack([want.cubes[n].corners for n in w.cube_names])
     )
+
+
+def test_a_path_that_needs_a_joint_turned_a_whole_turn_first_is_refused(world: World) -> None:
+    """The IK shifts a branch by a whole turn of a joint to fit its limits; a movement from the
+    current joints cannot start there (the arm would have to turn that joint first), so the
+    grounding reports it as an IK failure at waypoint 0 instead of a path execution refuses.
+    The wrist at 6.2 rad (limit 2π): turning the yaw one way needs more than the limit, the
+    other way does not (the test can fail both ways)."""
+    q = world.q.copy()
+    tip = world.tip_position()
+    up = tip + np.r_[0.0, 0.0, 0.05]
+
+    def line(yaws: tuple[float, float]) -> Grounding:
+        return world.ground(tip, up, yaws, shapes=[(np.nan, np.nan)], q_start=q, check=False)
+
+    turned = 6.2 - q[5]  # the TCP is on joint 6's axis: turning it only turns the yaw
+    q[5] = 6.2
+    yaw = next(  # the yaw of the tip with the wrist at 6.2 (its sign relative to q6)
+        world.tip_yaw() + sign * turned
+        for sign in (1.0, -1.0)
+        if (g := line((world.tip_yaw() + sign * turned,) * 2)).qs is not None
+        and np.abs(g.qs[0] - q).max() < 1e-6
+    )
+    outcomes = {turn: line((yaw, yaw + turn)) for turn in (0.6, -0.6)}
+    refused = [g for g in outcomes.values() if g.qs is None]
+    kept = [g for g in outcomes.values() if g.qs is not None]
+    assert len(refused) == 1 and len(kept) == 1
+    assert refused[0].outcomes[0].status is Status.IK_FAILED and refused[0].outcomes[0].step == 0
+    assert kept[0].qs is not None and np.abs(kept[0].qs[0] - q).max() < 1e-6

@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from dmptamp.sim._check_kernels import (
+    E_GRIP_DEPTH,
     ENV_F,
     F_BASE,
     F_CELL,
@@ -43,9 +44,12 @@ from dmptamp.sim._check_kernels import (
     I_PROXY_ROW,
     I_RELEASED_COL,
     I_SLIDE,
+    I_SLIDE_GRIP,
     I_TABLE,
     MAX_ROWS,
+    PICK_ZONE,
     ROW_F,
+    SLIDE,
     T_D,
     T_M,
     T_NGEOM,
@@ -167,7 +171,7 @@ def prepare(
     (the physics ``src_qpos``, the arm at ``q0``), then the workspace: the robot rows (the
     flange-rigid geoms' poses in the flange frame as the fingers stand), the environment cubes,
     the scalars (the cubes' top, the zones, the flange bodies' extent), and the cubes the held
-    cube may slide along."""
+    cube and its gripper may slide along."""
     su = setup_of(tab)
     wf = floats_at(tab[T_WS_F], tab[T_NWS_F])
     wi = ints_at(tab[T_WS_I], tab[T_NWS_I])
@@ -266,6 +270,7 @@ def prepare(
         e[3:12] = c_gxmat[g]
         e[12:15] = su.m_size[g]
         e[15] = su.m_rbound[g]
+        e[E_GRIP_DEPTH] = -SLIDE
         rise = abs(e[9]) * e[12] + abs(e[10]) * e[13] + abs(e[11]) * e[14]
         top = max(top, e[2] + rise)
         b = su.cube_body[i]
@@ -290,16 +295,46 @@ def prepare(
     wi[I_HAS_CELL] = req[Q_CELL]
     wf[F_CELL], wf[F_CELL + 1] = req_f[R_CELL], req_f[R_CELL + 1]
     # the cubes the held cube stands against (within the margin) in its lift square at q0: it
-    # may slide up along them while in the square (check_config)
-    wi[I_SLIDE] = 0
+    # may slide up along them while in the square (check_config); and the cubes a geom of the
+    # gripper stands against there, or with no cube held in the zone of the cube just released
+    # (two touching cubes: the fingers around one stand at the other), which the gripper may
+    # slide along alike
+    wi[I_SLIDE], wi[I_SLIDE_GRIP] = 0, 0
+    margin = consts[C_MARGIN]
+    grip_zone = False
     if wi[I_HAS_LIFT]:
         off = max(abs(c_gxpos[proxy, 0] - wf[F_LIFT]), abs(c_gxpos[proxy, 1] - wf[F_LIFT + 1]))
         if off < wf[F_ZONE_HALF]:
-            margin = consts[C_MARGIN]
+            grip_zone = True
             for c in range(min(k, 63)):
-                g = wi[i0 + 3 * MAX_ROWS + c]
-                if _mj_geom_distance(tab[T_M], tab[T_D], proxy, g, margin, 0) < margin:
+                e = wi[i0 + 3 * MAX_ROWS + c]
+                if _mj_geom_distance(tab[T_M], tab[T_D], proxy, e, margin, 0) < margin:
                     wi[I_SLIDE] |= 1 << c
+    elif not holding and wi[I_RELEASED_COL] >= 0:
+        off = math.hypot(tcp[0] - wf[F_RELEASED], tcp[1] - wf[F_RELEASED + 1])
+        grip_zone = off < PICK_ZONE
+    if grip_zone:
+        for c in range(min(k, 63)):
+            if c == wi[I_RELEASED_COL]:
+                continue  # the cube just released: allowed in its zone anyway
+            e = wi[i0 + 3 * MAX_ROWS + c]
+            nearest = margin
+            for r in range(n):
+                g = wi[i0 + r]
+                if g == proxy or not wi[i0 + 2 * MAX_ROWS + r]:
+                    continue  # the held cube itself, or not the gripper's
+                apart = math.sqrt(
+                    (c_gxpos[g, 0] - c_gxpos[e, 0]) ** 2
+                    + (c_gxpos[g, 1] - c_gxpos[e, 1]) ** 2
+                    + (c_gxpos[g, 2] - c_gxpos[e, 2]) ** 2
+                )
+                if apart - su.m_rbound[g] - su.m_rbound[e] >= margin:
+                    continue  # their bounding spheres are apart
+                nearest = min(nearest, _mj_geom_distance(tab[T_M], tab[T_D], g, e, margin, 0))
+            if nearest < margin:
+                # no deeper than SLIDE below where the nearest of its geoms stands now
+                wi[I_SLIDE_GRIP] |= 1 << c
+                wf[e0 + c * ENV_F + E_GRIP_DEPTH] = nearest - SLIDE
 
 
 # -- entries called from Python (few arguments: the address table and the call's own) ---------

@@ -25,6 +25,11 @@ The rules (documented on :meth:`dmptamp.sim.validation.Checker.validate`):
   nearer than the nearest found;
 * a held cube within the margin of a cube at the first waypoint, in its lift square, may slide
   along it while in the square: that pair's margin is -:data:`SLIDE`, steps 2 SLIDE near it;
+  so may the gripper's geoms along a cube one of them is within the margin of there, and the
+  open gripper's leaving a cube just released, the TCP in its zone (two touching cubes: the
+  fingers around one stand at the other), their margin SLIDE below the nearest one's distance
+  at the first waypoint (the checker's primitives are conservative: they may overlap a cube the
+  real fingers do not touch);
 * conservative advancement per part (flange-rigid bodies, arm links) with their own sweep
   bounds, a step FAR times the one-sided safe one kept when both ends' clearances cover it.
 """
@@ -83,8 +88,10 @@ MAX_ROWS = 32
 # radius, bounding radius. A capsule (or a cylinder, counted as its capsule: at most r too low,
 # conservative) has half sizes (0, 0, half length).
 ROW_F = 17
-# Per environment cube: centre (3), rotation row-major (9), half sizes (3), bounding radius.
-ENV_F = 16
+# Per environment cube: centre (3), rotation row-major (9), half sizes (3), bounding radius, and
+# the deepest the gripper may be in it while it slides along it (E_GRIP_DEPTH).
+ENV_F = 17
+E_GRIP_DEPTH = 16
 
 # -- the workspace's scalars (float block) --
 F_TABLE_TOP = 0  # z of the table's top [m]
@@ -112,6 +119,7 @@ I_HAS_CELL = 6
 I_PROXY = 7  # the proxy's geom id
 I_TABLE = 8  # the table's geom id
 I_SLIDE = 9  # bit c set: the held cube may slide along environment column c in its lift square
+I_SLIDE_GRIP = 10  # bit c set: the gripper's geoms may slide along column c (_grip_slide_left)
 I_HEADER = 16
 
 # -- the address table --
@@ -285,9 +293,39 @@ def _lift_left(s: Scene) -> float:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _grip_slide_left(s: Scene) -> float:  # pragma: no cover - compiled
+    """How far the gripper is inside the zone where it may slide along the cubes it stood
+    against (the held cube's lift square; with no cube held, the zone of the cube just
+    released), or <= 0 if not [m]."""
+    if s.ih[I_PROXY_ROW] >= 0:
+        return _lift_left(s)
+    if s.ih[I_RELEASED_COL] < 0:
+        return -1.0
+    tx, ty = tcp_xy(s)
+    return PICK_ZONE - math.hypot(tx - s.fh[F_RELEASED], ty - s.fh[F_RELEASED + 1])
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _slides(s: Scene, r: int, c: int) -> bool:  # pragma: no cover - compiled
-    """Whether row ``r`` is the held cube and may slide along environment column ``c``."""
-    return r == s.ih[I_PROXY_ROW] and r >= 0 and c < 63 and (s.ih[I_SLIDE] >> c) & 1 == 1
+    """Whether row ``r`` (the held cube, or a geom of the gripper) may slide along environment
+    column ``c`` where it is allowed to (:func:`_slide_left`)."""
+    if c >= 63:
+        return False
+    if r == s.ih[I_PROXY_ROW]:
+        return r >= 0 and (s.ih[I_SLIDE] >> c) & 1 == 1
+    return s.flange[r] > 0 and (s.ih[I_SLIDE_GRIP] >> c) & 1 == 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _slide_left(s: Scene, r: int) -> float:  # pragma: no cover - compiled
+    """How far row ``r`` is inside the zone where it may slide along the cubes it stood
+    against, or <= 0 if not (or if it has none) [m]."""
+    p_row = s.ih[I_PROXY_ROW]
+    if r == p_row:
+        return _lift_left(s) if p_row >= 0 and s.ih[I_SLIDE] != 0 else -1.0
+    if s.flange[r] > 0 and s.ih[I_SLIDE_GRIP] != 0:
+        return _grip_slide_left(s)
+    return -1.0
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -456,20 +494,23 @@ def check_config(
     zone_left = min(zone_left, cube_zone_left)
     cut_f, cut_a = (safety, safety) if hit_only else (LOOKAHEAD, ARM_LOOKAHEAD)
     count = _near_pairs(s, cut_f, cut_a, skip1, skip2)
-    lift_left = _lift_left(s) if s.ih[I_SLIDE] != 0 and p_row >= 0 else -1.0
+    sliding = s.ih[I_SLIDE] != 0 or s.ih[I_SLIDE_GRIP] != 0
     written = -1
     for o in range(count):
         rc = int(s.pair_rc[o])
         r, c = rc // s.k, rc % s.k
         fl = s.flange[r] > 0
         best = best_f if fl else best_a
-        # sliding along a cube it stood against, in its lift square: the pair's margin is -SLIDE
-        # (its clearance counts from there), steps of 2 SLIDE near it, capped at the square's edge
-        slide = lift_left > 0.0 and _slides(s, r, c)
+        # sliding along a cube it (or the gripper) stood against, in its zone: the pair's margin
+        # is -SLIDE (its clearance counts from there), steps of 2 SLIDE near it, capped at the
+        # zone's edge
+        slide_left = _slide_left(s, r) if sliding else -1.0
+        slide = slide_left > 0.0 and _slides(s, r, c)
         shift = 0.0
+        depth = -SLIDE if r == p_row else s.env[c, E_GRIP_DEPTH]
         if slide:
-            shift = safety + SLIDE
-            zone_left = min(zone_left, lift_left)
+            shift = safety - depth
+            zone_left = min(zone_left, slide_left)
             if s.pair_lb[o] + SLIDE < floor:  # lb: a lower bound on its distance
                 floor = 2.0 * SLIDE
         if s.pair_lb[o] + shift >= best:
@@ -480,7 +521,7 @@ def check_config(
         g, e = s.ids[r], s.env_ids[c]
         dist = _mj_geom_distance(s.m, s.d, g, e, best, 0)
         if slide:
-            if dist < -SLIDE:
+            if dist < depth:
                 return g, e, 0.0, 0.0, floor
             best_f = min(best_f, dist + shift)
             continue
@@ -500,7 +541,7 @@ def config_clearance(s: Scene, q: np.ndarray) -> float:  # pragma: no cover - co
     ``q``, capped at :data:`LOOKAHEAD` (exact below it), leaving out the contacts a grasp or a
     set-down makes on purpose: the gripper and the held cube against the table inside a grasp
     zone, the pick target and the cube just released while the TCP is inside theirs, the held
-    cube against the cubes it slides along inside its lift square [m]."""
+    cube and the gripper against the cubes they slide along inside its lift square [m]."""
     pose_rows(s, q)
     nearest = LOOKAHEAD
     in_zone = grasp_zone_left(s) > 0.0
@@ -524,7 +565,7 @@ def config_clearance(s: Scene, q: np.ndarray) -> float:  # pragma: no cover - co
         if r != written:
             write_pose(s, r)
             written = r
-        if _slides(s, r, c) and _lift_left(s) > 0.0:
+        if _slides(s, r, c) and _slide_left(s, r) > 0.0:
             continue  # sliding up along the cube it stood against
         dist = _mj_geom_distance(s.m, s.d, s.ids[r], s.env_ids[c], nearest, 0)
         nearest = min(nearest, dist)

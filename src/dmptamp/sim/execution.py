@@ -69,16 +69,16 @@ def unexpected_contact(
     against: tuple[int, ...] = (),
 ) -> tuple[int, int] | None:
     """The first contact of the robot with the table or a cube (not the held one, the pick
-    target or the cube just released), or of the held cube with another cube (not one of
-    ``against``).
+    target, the cube just released or one of ``against``), or of the held cube with another cube
+    (not one of ``against``).
 
     Args:
         geoms: The contacts' geom pairs, shape (n, 2).
         roles: Whose geoms are whose.
         held: Index of the held cube, or a negative number for none (as ``target`` and
             ``released``: the cube being grasped, the cube the open gripper still surrounds).
-        against: Indices of the cubes the held cube may touch now (it stood against them and
-            slides up along them in its lift square).
+        against: Indices of the cubes the held cube and the robot may touch now (they stood
+            against them and slide up along them in the held cube's lift square).
 
     Returns:
         ``(robot or held-cube geom, the other geom)``, or None.
@@ -102,6 +102,7 @@ def unexpected_contact(
     hit_held = both_cubes & ((cube[:, 0] == held) | (cube[:, 1] == held))
     if against:
         hit_held &= ~(np.isin(cube[:, 0], against) | np.isin(cube[:, 1], against))
+        hit_robot &= ~np.isin(other_cube, against)
     bad = hit_robot | hit_held
     if not bad.any():
         return None

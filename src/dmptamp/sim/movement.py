@@ -346,6 +346,16 @@ def _bad_shapes(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _turned(q0: np.ndarray, q_start: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Whether a path's first waypoint has a joint a whole turn from ``q_start`` (the IK's
+    rule shifts a branch by a turn to fit the joint limits)."""
+    for j in range(6):
+        if abs(q0[j] - q_start[j]) > math.pi:
+            return True
+    return False
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _ground(
     tab: np.ndarray,
     gt: np.ndarray,
@@ -396,6 +406,11 @@ def _ground(
         times[T_IK] += t3 - t2
         if i_failed >= 0 or qs.shape[0] == 0:
             outcome[i, 0], outcome[i, 1] = S_IK_FAILED, i_failed
+            continue
+        if _turned(qs[0], q_start):
+            # inside the limits only if a joint starts a whole turn from where it is: no path
+            # from here (the arm would have to turn that joint first)
+            outcome[i, 0], outcome[i, 1] = S_IK_FAILED, 0
             continue
         if not check:
             outcome[i, 0] = S_SUCCESS

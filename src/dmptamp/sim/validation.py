@@ -384,6 +384,15 @@ class Checker:
         flange axis through the TCP and from the TCP."""
         return float(self._ws_f[kernels.F_RHO]), float(self._ws_f[kernels.F_EXT])
 
+    def slides_along(self, ctx: CheckContext) -> tuple[str, ...]:
+        """The cubes the held cube, and the gripper holding it, may slide along in ``ctx`` (the
+        cubes within the margin of either at its configuration, the held cube in its lift
+        square: module docstring), by name; () without a held cube."""
+        self._prepare(ctx, None)
+        bits = int(self._ws_i[kernels.I_SLIDE]) | int(self._ws_i[kernels.I_SLIDE_GRIP])
+        others = [n for n in self.cube_names if n != ctx.held]
+        return tuple(n for c, n in enumerate(others) if (bits >> c) & 1)
+
     # -- queries ------------------------------------------------------------------------------
 
     def validate(self, qs: np.ndarray, ctx: CheckContext) -> ValidationResult:

@@ -170,7 +170,7 @@ class World(GroundingMixin, ExecutionMixin, ObservationMixin):
         self._offscreen = Offscreen(m)
         self._pick_target: str | None = None  # during execute: contacts with it are expected
         self._released: str | None = None  # during execute: allowed near the TCP
-        self._against: tuple[int, ...] = ()  # during execute: the held cube may touch them
+        self._against: tuple[int, ...] = ()  # during execute: the held cube, robot may touch them
 
         # Base and tool transforms (from the compiled model, not hard-coded).
         mujoco.mj_kinematics(m, self.data)

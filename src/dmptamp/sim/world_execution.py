@@ -21,7 +21,7 @@ from dmptamp.sim.execution import ContactRoles, tracking_reference, unexpected_c
 from dmptamp.sim.gripper import Gripper
 from dmptamp.sim.render import Recorder
 from dmptamp.sim.results import ExecutionResult, Status
-from dmptamp.sim.validation import PICK_ZONE, Checker
+from dmptamp.sim.validation import PICK_ZONE, CheckContext, Checker
 
 START_TOLERANCE = 0.05  # largest joint distance of a trajectory's first waypoint from q [rad]
 SLIP_EVERY = 5  # control updates between two slip checks of a held cube during a movement
@@ -64,6 +64,8 @@ class ExecutionMixin:
         def render_array(
             self, camera: str = "overview", width: int = 640, height: int = 480
         ) -> np.ndarray: ...
+
+        def check_context(self, *, released: str | None = None) -> CheckContext: ...
 
     def _advance(
         self, n_steps: int, ctrls: np.ndarray | None = None, refs: np.ndarray | None = None
@@ -134,7 +136,7 @@ class ExecutionMixin:
         released = -2
         if self._released is not None and self._tip_offset(self._released) < PICK_ZONE:
             released = names.index(self._released)
-        against = self._against if self._in_lift_square() else ()
+        against = self._against if self._in_slide_zone() else ()
         return unexpected_contact(
             d.contact.geom[: d.ncon], self._roles, held, target, released, against
         )
@@ -149,17 +151,34 @@ class ExecutionMixin:
         off = max(abs(pos[0] - lift[0]), abs(pos[1] - lift[1]))
         return off < self.checker.zone_half
 
-    def _touching_held(self) -> tuple[int, ...]:
-        """The cubes the held cube touches now, in its lift square (it may slide up along
-        them, as the checker lets it: docs/sim.md), by index; () if none or outside."""
-        if not self._in_lift_square():
+    def _in_slide_zone(self) -> bool:
+        """Whether the held cube and the gripper may slide along the cubes they stood against
+        (the checker's rule): the held cube in its lift square, or with no cube held the TCP in
+        the zone of the cube just released."""
+        if self.held is not None:
+            return self._in_lift_square()
+        return self._released is not None and self._tip_offset(self._released) < PICK_ZONE
+
+    def _slide_cubes(self) -> tuple[int, ...]:
+        """The cubes the held cube or the gripper may slide up along now, by index: those the
+        checker lets them slide along (within its margin: docs/sim.md) and those they touch,
+        in their zone (:meth:`_in_slide_zone`); () outside it."""
+        if not self._in_slide_zone():
             return ()
+        names = self.cube_names
+        ctx = self.check_context(released=self._released)
+        found = {names.index(n) for n in self.checker.slides_along(ctx)}
         d = self.data
-        cube = self._roles.cube_index[d.contact.geom[: d.ncon]]
-        held = self.cube_names.index(self.held)  # type: ignore[arg-type]
-        pairs = cube[(cube[:, 0] >= 0) & (cube[:, 1] >= 0)]
-        found = {int(b) for a, b in pairs if a == held} | {int(a) for a, b in pairs if b == held}
-        return tuple(sorted(found))
+        geoms = d.contact.geom[: d.ncon]
+        cube = self._roles.cube_index[geoms]
+        robot = self._roles.robot[geoms]
+        held = -2 if self.held is None else names.index(self.held)
+        for (a, b), (ra, rb) in zip(cube.tolist(), robot.tolist(), strict=True):
+            if a == held or ra:
+                found.add(b)
+            if b == held or rb:
+                found.add(a)
+        return tuple(sorted(found - {held, -1}))
 
     def execute(
         self,
@@ -227,7 +246,7 @@ class ExecutionMixin:
         ref, ctrl = tracking_reference(qs, t_way, st.control_dt, self._kd / self._kp)
         self._pick_target = pick_target
         self._released = released
-        self._against = self._touching_held()
+        self._against = self._slide_cubes()
         hit = self._advance(max(1, round(duration / st.timestep)), ctrl, ref)
         self._pick_target = None
         self._released = None
