@@ -388,8 +388,8 @@ def _gripper_distance(w: World, ctx: CheckContext, q: np.ndarray, d: mujoco.MjDa
 
 def test_the_gripper_slides_up_along_a_cube_it_stood_within_the_margin_of(beside: World) -> None:
     """Lifting straight up with a finger within the margin of a neighbour passes and never takes
-    the gripper more than SLIDE below where it stood (nor the held cube near it); pushed towards
-    the neighbour or without a lift square, the start fails as before."""
+    the gripper more than SLIDE into it (as the held cube); pushed into the neighbour or without
+    a lift square, it fails as before."""
     w = beside
     ctx = w.check_context()
     d = mujoco.MjData(w.checker.model)
@@ -407,8 +407,8 @@ def test_the_gripper_slides_up_along_a_cube_it_stood_within_the_margin_of(beside
     for i in range(len(lift) - 1):
         for u in np.linspace(0.0, 1.0, 8, endpoint=i == len(lift) - 2):
             q = lift[i] + u * (lift[i + 1] - lift[i])
-            assert _gripper_distance(w, ctx, q, d) >= start - SLIDE - 1e-9, (i, u)
-    towards = w.validate(_tcp_line(w, np.r_[0.004, 0.004, 0.0]))
+            assert _gripper_distance(w, ctx, q, d) >= -SLIDE - 1e-9, (i, u)
+    towards = w.validate(_tcp_line(w, np.r_[0.008, 0.008, 0.0]))
     assert towards.status is Status.COLLISION and towards.bodies is not None
     assert towards.bodies[1] == "cube6"
     plain = replace(ctx, lift_xy=None, lift_at_start=False)

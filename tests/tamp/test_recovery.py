@@ -113,6 +113,22 @@ def test_a_place_whose_pads_reach_the_table_lets_go_higher_once() -> None:
     )
 
 
+def test_a_place_that_would_turn_the_wrist_past_its_limit_turns_the_other_way_once() -> None:
+    """Every place shape failed its IK at waypoint 0 (the arm's own configuration: a joint
+    would pass its limit): retry with the cube turned half a turn the other way, once."""
+    tried = tuple(ShapeTried((0.1 * k, 1.0), "ik_failed", 0) for k in range(1, 4))
+    turned = _move("place_free", MovementStatus.NO_VALID_SHAPE, ran=False, shapes_tried=tried)
+    attempt = AttemptRecord(2, _move("pick", MovementStatus.SUCCESS), turned)
+    first = _decide(attempt, None, held="a", yaw_offset=math.pi / 2)
+    assert first.next is Next.RETRY and first.yaw_offset == -math.pi / 2
+    again = _decide(AttemptRecord(3, None, turned), None, held="a", yaw_offset=-math.pi / 2)
+    assert again.next is Next.ABORT
+    later = tuple(ShapeTried((0.1, 1.0), "ik_failed", 40) for _ in range(2))
+    other = _move("place_free", MovementStatus.NO_VALID_SHAPE, ran=False, shapes_tried=later)
+    retry = _decide(AttemptRecord(2, _move("pick", MovementStatus.SUCCESS), other), None, held="a")
+    assert retry.next is Next.RETRY and retry.yaw_offset == 0.0  # not this case
+
+
 def test_a_taken_target_names_the_blocker_and_a_free_cell_is_found() -> None:
     assert blocking_cube(MovementStatus.GOAL_INFEASIBLE, ("held:a", "b"), ("a", "b")) == "b"
     assert blocking_cube(MovementStatus.GOAL_INFEASIBLE, ("held:a", "table"), ("a", "b")) is None

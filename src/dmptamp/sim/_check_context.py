@@ -332,9 +332,9 @@ def prepare(
                     continue  # their bounding spheres are apart
                 nearest = min(nearest, _mj_geom_distance(tab[T_M], tab[T_D], g, e, margin, 0))
             if nearest < margin:
-                # no deeper than SLIDE below where the nearest of its geoms stands now
+                # -SLIDE, as the held cube, or SLIDE below where its nearest geom overlaps it
                 wi[I_SLIDE_GRIP] |= 1 << c
-                wf[e0 + c * ENV_F + E_GRIP_DEPTH] = nearest - SLIDE
+                wf[e0 + c * ENV_F + E_GRIP_DEPTH] = min(0.0, nearest) - SLIDE
 
 
 # -- entries called from Python (few arguments: the address table and the call's own) ---------

@@ -27,9 +27,9 @@ The rules (documented on :meth:`dmptamp.sim.validation.Checker.validate`):
   along it while in the square: that pair's margin is -:data:`SLIDE`, steps 2 SLIDE near it;
   so may the gripper's geoms along a cube one of them is within the margin of there, and the
   open gripper's leaving a cube just released, the TCP in its zone (two touching cubes: the
-  fingers around one stand at the other), their margin SLIDE below the nearest one's distance
-  at the first waypoint (the checker's primitives are conservative: they may overlap a cube the
-  real fingers do not touch);
+  fingers around one stand at the other), their margin -SLIDE, or SLIDE below the nearest one's
+  distance at the first waypoint where that is negative (the checker's primitives are
+  conservative: they may overlap a cube the real fingers do not touch);
 * conservative advancement per part (flange-rigid bodies, arm links) with their own sweep
   bounds, a step FAR times the one-sided safe one kept when both ends' clearances cover it.
 """

@@ -136,6 +136,19 @@ def decide(
         # the table before the cube does; set it down from a little higher instead
         why = f"{last.kind}: {last.goal_collision[0]} would reach the table; from higher"
         return Decision(Next.RETRY, why, yaw_offset, place_raise=PLACE_RAISE)
+    if (
+        last is not None
+        and last.kind != "pick"
+        and not last.executed
+        and held == action.cube
+        and _turns_past_a_limit(last)
+        and yaw_offset in YAW_OFFSETS
+        and attempts_left > 0
+    ):
+        # the place would turn a joint (the wrist) past its limit from where the arm is: turn
+        # the cube half a turn the other way (a cube looks the same; the wrist turns back)
+        why = f"{last.kind}: a joint would pass its limit; turning the other way"
+        return Decision(Next.RETRY, why, yaw_offset - math.pi, place_raise=place_raise)
     stuck_to = _lift_contact(last) if nothing_ran and last is not None else None
     if stuck_to is not None and held == action.cube:
         # the held cube (or the gripper) touches a neighbour where it stands: no lift can
@@ -167,6 +180,13 @@ def decide(
     if attempts_left <= 0:
         return Decision(Next.ABORT, "no attempts left")
     return Decision(Next.RETRY, _failure(attempt), yaw_offset)
+
+
+def _turns_past_a_limit(move: MovementRecord) -> bool:
+    """Whether every shape of a movement failed its IK at the first waypoint: the arm's own
+    configuration, so no branch from it stays inside the joint limits (docs/sim.md)."""
+    tried = move.shapes_tried
+    return bool(tried) and all(s.status == "ik_failed" and s.step == 0 for s in tried)
 
 
 def _lift_contact(move: MovementRecord) -> str | None:
