@@ -47,7 +47,7 @@ def test_online_packages_import_no_plotting_or_trainer(package: str) -> None:
 #: dmptamp's layers, bottom up: a module imports only from its own layer or below (design.md's
 #: package layout; docs/design.md and the README's Layout say the same).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "config", "io", "geometry", "stats"),
+    ("errors", "config", "io", "geometry", "stats", "_kernel_cache"),
     ("dmp", "improve", "shapes", "policy", "symbolic", "timing"),
     ("sim",),
     ("tamp", "baselines"),

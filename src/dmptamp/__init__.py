@@ -28,6 +28,10 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.2.0.dev0"
 
+from dmptamp._kernel_cache import drop_stale as _drop_stale
+
+_drop_stale()  # numba's cache of the compiled kernels, consistent across modules
+
 #: name -> the module that defines it.
 _EXPORTS = {
     "DmpTampSolver": "dmptamp.tamp",
