@@ -12,6 +12,7 @@ So one stamp covers every module with compiled functions (:data:`COMPILED_MODULE
 and modification times): when it differs from the one recorded, every cached entry of the
 package is dropped before numba loads one, and the kernels compile afresh (one to two minutes;
 ``dmptamp warmup``). ``import dmptamp`` checks it (a few file stats; nothing is imported).
+With ``NUMBA_CACHE_DIR`` set numba caches there instead, which this does not reach.
 """
 
 from __future__ import annotations
