@@ -5,7 +5,9 @@ Reads ``results_standard.json``, ``results_generalize.json``, ``results_mixed.js
 ``compare.json`` of the demo, ``compare.json`` of a full comparison if one was written to
 ``out/compare`` (``--compare``), the ablations ``out/ablate-<experiment>/ablation.json`` that
 ``make ablation`` writes (``--ablation``), ``out/bench/cold_start.json`` of
-``benchmarks/bench_cold_start.py`` (``--bench``), and
+``benchmarks/bench_cold_start.py`` and ``out/bench/faults*.json`` of ``benchmarks/bench_faults.py``
+(``--bench``; ``faults.json`` from its default seeds, e.g. ``faults-5-9.json`` from
+``--seeds 5-9 --out out/bench/faults-5-9.json``), and
 ``train.json`` of the policy it used (default: the cached default policy), and replaces the text
 between ``<!-- figures:begin -->`` and ``<!-- figures:end -->`` in README.md. No number in that
 block is typed by hand.
@@ -336,19 +338,21 @@ def main(argv: list[str] | None = None) -> int:
             *faults_table(with_faults),
             "",
         ]
-    seeds_path = args.bench / "faults.json"
-    if seeds_path.exists():
+    # bench_faults.py's figures: faults.json (its default seeds), then any faults-<seeds>.json
+    fault_runs = sorted(args.bench.glob("faults*.json"), key=lambda p: (p.stem != "faults", p))
+    for seeds_path in fault_runs:
         many = read_json(seeds_path)
         rate = 100 * many["recovered"] / max(many["injected"], 1)
-        block += [
+        line = (
             f"Over several seeds (`{many['command']}`, the same faults): {many['reached']}/"
             f"{many['tasks']} tasks reached their goal, push/slip/block {many['recovered']}/"
-            f"{many['injected']} recovered ({rate:.1f} %), silent {many['silent']}; the tasks "
-            "that did not, with the executive's reason:",
-            "",
-            *[f"- {line}" for line in many["not_reached"]],
-            "",
-        ]
+            f"{many['injected']} recovered ({rate:.1f} %), silent {many['silent']}"
+        )
+        if many["not_reached"]:
+            block += [f"{line}; the tasks that did not, with the executive's reason:", ""]
+            block += [*[f"- {item}" for item in many["not_reached"]], ""]
+        else:
+            block += [f"{line}.", ""]
     compare_path = args.demo / "compare.json"
     if compare_path.exists():
         quick = read_json(compare_path)
