@@ -425,7 +425,7 @@ def _systems_html(result: Mapping[str, Any]) -> str:
     return f"<ul class='systems'>{''.join(items)}</ul>{details}"
 
 
-def comparison_html(result: Mapping[str, Any], png_name: str) -> str:
+def comparison_html(result: Mapping[str, Any], png_name: str, link: str | None = None) -> str:
     """An HTML fragment: every row named, the figure, the table of rows, the ratios, the anchors.
 
     The table has one row per system and plan length: success, online compute and its
@@ -438,6 +438,8 @@ def comparison_html(result: Mapping[str, Any], png_name: str) -> str:
         result: A ``compare.json`` dict.
         png_name: The figure's image source: a ``data:`` URI (the report embeds it) or a file
             name relative to the page.
+        link: The figure's file relative to the page, linked from the figure (the report's
+            embedded figure links to the file written beside it), or None.
 
     Returns:
         HTML (a ``<section>``; styles are left to the page).
@@ -512,8 +514,9 @@ def comparison_html(result: Mapping[str, Any], png_name: str) -> str:
             "Robot time and TCP path length per task: every movement that ran, from the one "
             "time-optimal parameterisation every row shares (a failed task enters with what "
             "ran, 0 if nothing did; the figure leaves zero medians out).</p>",
-            f"<img src='{html.escape(png_name)}' alt='online compute, its components and robot "
-            "time against plan length, every row'>",
+            (f"<a href='{html.escape(link)}'>" if link else "")
+            + f"<img src='{html.escape(png_name)}' alt='online compute, its components and robot "
+            "time against plan length, every row'>" + ("</a>" if link else ""),
             f"<div class='scroll'><table class='rows'><thead>{head}</thead>"
             f"<tbody>{''.join(body)}</tbody></table></div>",
             "<h3>Speed-up: a baseline's median online compute / a dmptamp row's</h3>",

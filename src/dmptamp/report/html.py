@@ -518,7 +518,7 @@ def write_report(
             plot_comparison(comparison, out / "compare.png")
         parts += [
             "<div id='comparison'></div>",
-            comparison_html(comparison, data_uri(out / "compare.png", PNG)),
+            comparison_html(comparison, data_uri(out / "compare.png", PNG), link="compare.png"),
             "<h3>Every comparison task</h3>",
             interactive_table(_records(comparison, "tasks"), COMPARE_COLUMNS, kind="compare"),
         ]
