@@ -21,6 +21,7 @@ import os
 import sys
 import time
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,17 +161,19 @@ def run_serial(seeds: list[int], per_seed: int) -> list[TaskRecord]:
         result = run_specs("generalize", specs, solver, seed=seed, warm_up=k == 0)
         if k == 0:
             print(f"cold start {result.settings['cold_start_s']:.1f} s", flush=True)
-        ok = sum(t.result.ok for t in result.tasks)
-        print(
-            f"seed {seed}: {ok}/{len(result.tasks)} in {time.perf_counter() - t0:.1f} s",
-            flush=True,
-        )
-        for t in result.tasks:
-            print_retries(t)
-            if not t.result.ok:
-                print_failure(failure(t))
+        report_seed(seed, result.tasks, time.perf_counter() - t0)
         records.extend(result.tasks)
     return records
+
+
+def report_seed(seed: int, tasks: Sequence[TaskRecord], wall: float) -> None:
+    """One seed's line (tasks reaching their goal, wall time), then its retries and failures."""
+    ok = sum(t.result.ok for t in tasks)
+    print(f"seed {seed}: {ok}/{len(tasks)} in {wall:.1f} s", flush=True)
+    for t in tasks:
+        print_retries(t)
+        if not t.result.ok:
+            print_failure(failure(t))
 
 
 def run_distributed(seeds: list[int], per_seed: int, workers: int) -> list[TaskRecord]:
@@ -190,15 +193,7 @@ def run_distributed(seeds: list[int], per_seed: int, workers: int) -> list[TaskR
             result = run_specs_distributed(
                 "generalize", specs, system, session.cluster, seed=seed, session=session
             )
-            ok = sum(t.result.ok for t in result.tasks)
-            print(
-                f"seed {seed}: {ok}/{len(result.tasks)} in {time.perf_counter() - t0:.1f} s",
-                flush=True,
-            )
-            for t in result.tasks:
-                print_retries(t)
-                if not t.result.ok:
-                    print_failure(failure(t))
+            report_seed(seed, result.tasks, time.perf_counter() - t0)
             records.extend(result.tasks)
     return records
 

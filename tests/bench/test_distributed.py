@@ -98,19 +98,24 @@ def _always_dies(task: str) -> Any:
     return fn
 
 
-def test_two_workers_give_the_serial_records(
-    system: SystemSpec, serial: ExperimentResult, session: Session
-) -> None:
-    seen: list[int] = []
-    result = run_specs_distributed(
+def _run(system: SystemSpec, session: Session, **kw: Any) -> ExperimentResult:
+    """The N_TASKS standard tasks of SEED on ``session``'s cluster."""
+    return run_specs_distributed(
         "standard",
         make_tasks("standard", N_TASKS, SEED),
         system,
         session.cluster,
         seed=SEED,
         session=session,
-        progress=lambda i, _record: seen.append(i),
+        **kw,
     )
+
+
+def test_two_workers_give_the_serial_records(
+    system: SystemSpec, serial: ExperimentResult, session: Session
+) -> None:
+    seen: list[int] = []
+    result = _run(system, session, progress=lambda i, _record: seen.append(i))
     assert sorted(seen) == list(range(N_TASKS))
     assert [t.name for t in result.tasks] == [t.name for t in serial.tasks]
     for mine, theirs in zip(result.tasks, serial.tasks, strict=True):
@@ -132,15 +137,7 @@ def test_a_killed_worker_loses_no_task(
     system: SystemSpec, serial: ExperimentResult, session: Session, tmp_path: Path
 ) -> None:
     marker = tmp_path / "died"
-    result = run_specs_distributed(
-        "standard",
-        make_tasks("standard", N_TASKS, SEED),
-        system,
-        session.cluster,
-        seed=SEED,
-        session=session,
-        task_fn=_dies_once(marker, "task01"),
-    )
+    result = _run(system, session, task_fn=_dies_once(marker, "task01"))
     assert marker.exists()  # the worker did die once
     assert [t.result.status for t in result.tasks] == [t.result.status for t in serial.tasks]
     assert [t.result.plan for t in result.tasks] == [t.result.plan for t in serial.tasks]
@@ -150,15 +147,7 @@ def test_a_task_lost_on_every_attempt_is_reported_and_the_rest_kept(
     system: SystemSpec, serial: ExperimentResult, session: Session
 ) -> None:
     no_retry = dataclasses.replace(session, cluster=Cluster(workers=2, max_retries=0))
-    result = run_specs_distributed(
-        "standard",
-        make_tasks("standard", N_TASKS, SEED),
-        system,
-        no_retry.cluster,
-        seed=SEED,
-        session=no_retry,
-        task_fn=_always_dies("task01"),
-    )
+    result = _run(system, no_retry, task_fn=_always_dies("task01"))
     lost = result.tasks[1]
     assert lost.result.status is SolveStatus.WORKER_LOST
     assert "worker lost on 1 attempt" in lost.result.message

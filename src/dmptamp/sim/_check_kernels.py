@@ -506,9 +506,9 @@ def check_config(
         # zone's edge
         slide_left = _slide_left(s, r) if sliding else -1.0
         slide = slide_left > 0.0 and _slides(s, r, c)
-        shift = 0.0
-        depth = -SLIDE if r == p_row else s.env[c, E_GRIP_DEPTH]
+        shift, depth = 0.0, 0.0
         if slide:
+            depth = -SLIDE if r == p_row else s.env[c, E_GRIP_DEPTH]
             shift = safety - depth
             zone_left = min(zone_left, slide_left)
             if s.pair_lb[o] + SLIDE < floor:  # lb: a lower bound on its distance
