@@ -165,3 +165,60 @@ def test_another_grid_or_cube_set_grounds_anew() -> None:
 def test_parse_errors_are_pddl_errors() -> None:
     with pytest.raises(planner.PddlError):
         planner.plan_pddl(DOMAIN_PDDL, "(define (problem", engine="inprocess")
+
+
+def test_a_cube_world_task_grounds_from_its_facts_as_from_its_parsed_text() -> None:
+    """problem_facts is what pyperplan reads from problem_pddl, and the operators cached under
+    its key give the task ground_problem gives on the parsed text (goals with empty cells and
+    partially specified goals included); nothing cached under the key gives None."""
+    from pyperplan.grounding import _get_partial_state
+
+    from dmptamp.symbolic.pddl import problem_facts
+
+    grounding.clear_caches()
+    rng = np.random.default_rng(11)
+    tasks = [random_task(rng, name=f"t{i}") for i in range(4)]
+    tasks += [random_task(rng, 2, 3, 4), random_task(rng, 3, 4, 7)]
+    tasks += [task_with_plan_length(rng, n) for n in (3, 6)]
+    tasks.append(Task(3, 3, {"a": (0, 0), "b": (1, 1)}, {"a": (2, 2)}, [(0, 1)]))
+    for t in tasks:
+        facts = problem_facts(t)
+        key = grounding.grounding_key(DOMAIN_PDDL, facts.objects, frozenset())
+        if grounding.ground_cached(key, facts.init, facts.goal) is None:
+            grounding.ground_problem(grounding.parse(DOMAIN_PDDL, problem_pddl(t)))  # primes
+        parsed = grounding.parse(DOMAIN_PDDL, problem_pddl(t))
+        p = parsed.problem
+        objects = {**p.objects, **p.domain.constants}
+        assert set(facts.objects) == {(name, typ.name) for name, typ in objects.items()}
+        assert set(facts.init) == _get_partial_state(p.initial_state)
+        assert set(facts.goal) == _get_partial_state(p.goal)
+        got = grounding.ground_cached(key, facts.init, facts.goal)
+        assert got is not None and got.cached
+        same_task(got.task, grounding.ground_problem(parsed).task)
+    grounding.clear_caches()
+    facts = problem_facts(tasks[0])
+    key = grounding.grounding_key(DOMAIN_PDDL, facts.objects, frozenset())
+    assert grounding.ground_cached(key, facts.init, facts.goal) is None
+
+
+def test_plan_task_skips_the_text_once_the_operators_are_cached(monkeypatch) -> None:
+    """After the first call grounds a world's operators, plan_task writes and parses no PDDL
+    for tasks on the same cells and cubes, and plans as the text route does."""
+    rng = np.random.default_rng(12)
+    tasks = [task_with_plan_length(rng, n) for n in (2, 4, 6)]
+    grounding.clear_caches()
+    via_text = []
+    for t in tasks:
+        monkeypatch.setattr(planner, "USE_GROUNDING_CACHE", False)
+        via_text.append(plan_task(t, "satisficing", None, "inprocess"))
+    monkeypatch.setattr(planner, "USE_GROUNDING_CACHE", True)
+    first = plan_task(tasks[0], "satisficing", None, "inprocess")  # grounds and caches
+    assert first.actions == via_text[0].actions
+
+    def no_text(*args: object, **kwargs: object) -> None:
+        raise AssertionError("parsed PDDL text although the operators were cached")
+
+    monkeypatch.setattr(planner, "_parse", no_text)
+    for t, ref in zip(tasks, via_text, strict=True):
+        res = plan_task(t, "satisficing", None, "inprocess")
+        assert res.status is PlanStatus.SOLVED and res.actions == ref.actions

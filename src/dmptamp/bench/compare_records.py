@@ -29,9 +29,10 @@ SYSTEM_KINDS = ("dmptamp", "idtmp", "classical")
 CACHING = {
     "dmptamp": (
         "keeps the task planner's parsed domain and ground operators between tasks "
-        "(dmptamp.symbolic.grounding, keyed by domain, objects and static facts; one cache per "
-        "process, primed by the unrecorded cold-start task) and the shape policy (loaded once); "
-        "a fresh world per task, nothing else"
+        "(dmptamp.symbolic.grounding, keyed by domain, objects and static facts; a task whose "
+        "operators are cached is grounded from its facts, its PDDL neither written nor parsed; "
+        "one cache per process, primed by the unrecorded cold-start task) and the shape policy "
+        "(loaded once); a fresh world per task, nothing else"
     ),
     "classical": (
         "the same task planner as dmptamp, so the same grounding cache (one per process, shared "

@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 from collections import OrderedDict
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -288,10 +289,8 @@ def ground_problem(parsed: ParsedProblem, cache: bool = True) -> Grounded:
     static_init = frozenset(f for f in init if f[1:].split(" ", 1)[0].rstrip(")") in statics)
     objects = dict(problem.objects)
     objects.update(domain.constants)
-    key = (
-        parsed.domain_text,
-        frozenset((name, t.name) for name, t in objects.items()),
-        static_init,
+    key = grounding_key(
+        parsed.domain_text, ((name, t.name) for name, t in objects.items()), static_init
     )
     with _lock:
         sk = _skeletons.get(key)
@@ -301,10 +300,46 @@ def ground_problem(parsed: ParsedProblem, cache: bool = True) -> Grounded:
         sk = _build_skeleton(problem)
         with _lock:
             _skeletons.put(key, sk)
-    goals = _get_partial_state(problem.goal)
-    goal_idx = [sk.index.get(g, -1) for g in goals]
-    if -1 in goal_idx:  # a goal fact no operator mentions: let pyperplan handle it
+    task = _instantiate(sk, init, _get_partial_state(problem.goal))
+    if task is None:  # a goal fact no operator mentions: let pyperplan handle it
         return Grounded(_uncached(problem), cached=False)
+    return Grounded(task, cached=cached)
+
+
+def grounding_key(
+    domain_text: str, objects: Iterable[tuple[str, str]], static_init: frozenset[str]
+) -> tuple[str, frozenset[tuple[str, str]], frozenset[str]]:
+    """What the ground operators depend on: the domain text, the typed objects and constants as
+    ``(name, type)`` pairs, and the static facts of the initial state (pyperplan's fact
+    strings, ``"(on cell-0-0 air)"``)."""
+    return (domain_text, frozenset(objects), static_init)
+
+
+def ground_cached(
+    key: tuple[str, frozenset[tuple[str, str]], frozenset[str]],
+    init: Iterable[str],
+    goal: Iterable[str],
+) -> Grounded | None:
+    """The grounded task from the operators cached under ``key`` (:func:`grounding_key`) with
+    this initial state and goal (pyperplan's fact strings), or None when nothing is cached
+    under the key or a goal fact is one no operator mentions. The same task as
+    :func:`ground_problem` on the parsed PDDL of the same problem (the tests check it), without
+    writing or parsing the problem's text."""
+    with _lock:
+        sk = _skeletons.get(key)
+        if sk is None:
+            return None
+        _counts["ground_hits"] += 1
+    task = _instantiate(sk, init, goal)
+    return None if task is None else Grounded(task, cached=True)
+
+
+def _instantiate(sk: _Skeleton, init: Iterable[str], goals: Iterable[str]) -> StripsTask | None:
+    """``sk``'s operators with this initial state and goal, relevance-pruned; None when a goal
+    fact is one no operator mentions."""
+    goal_idx = [sk.index.get(g, -1) for g in goals]
+    if -1 in goal_idx:
+        return None
     init_mask = 0
     for f in init:
         i = sk.index.get(f)
@@ -321,10 +356,9 @@ def ground_problem(parsed: ParsedProblem, cache: bool = True) -> Grounded:
             while len(sk.relevant) > MAX_PRUNED_VARIANTS * 16:
                 sk.relevant.popitem(last=False)
         pruned = _pruned(sk, relevant)
-    task = dataclasses.replace(
+    return dataclasses.replace(
         pruned,
         init=init_mask,
         goal=goal_mask,
         goal_idx=np.array(sorted(goal_idx), dtype=np.intp),
     )
-    return Grounded(task, cached=cached)

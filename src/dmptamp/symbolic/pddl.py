@@ -13,6 +13,7 @@ Cells are named ``cell-R-C`` (row R, column C, both from 0) for any grid size.
 from __future__ import annotations
 
 import re
+from typing import NamedTuple
 
 from dmptamp.symbolic.task import Cell, PickPlace, Task
 
@@ -91,6 +92,31 @@ def problem_pddl(task: Task) -> str:
         f"  (:init\n    {init})\n"
         f"  (:goal (and\n    {goal})))\n"
     )
+
+
+class ProblemFacts(NamedTuple):
+    """A problem as pyperplan reads it: the typed objects and the domain's constants as
+    ``(name, type)``, the initial facts and the goal facts, each fact as pyperplan writes it
+    (``"(on cell-0-0 air)"``)."""
+
+    objects: tuple[tuple[str, str], ...]
+    init: tuple[str, ...]
+    goal: tuple[str, ...]
+
+
+def problem_facts(task: Task) -> ProblemFacts:
+    """:func:`problem_pddl` as pyperplan reads it, without writing the text (the tests check it
+    against the parsed text)."""
+    occupant = {cell: cube for cube, cell in task.start.items()}
+    objects = (
+        *((cell_name(c), "cell") for c in task.cells),
+        *((cube, "cube") for cube in task.cubes),
+        (AIR, "thing"),
+    )
+    init = tuple(f"(on {cell_name(c)} {occupant.get(c, AIR)})" for c in task.cells)
+    goal = tuple(f"(on {cell_name(cell)} {cube})" for cube, cell in task.goal.items())
+    goal += tuple(f"(on {cell_name(cell)} {AIR})" for cell in task.empty_goal_cells)
+    return ProblemFacts(objects, init, goal)
 
 
 def action_pddl(action: PickPlace) -> str:

@@ -7,7 +7,8 @@ Engines (registry :data:`ENGINES`):
   optimal: A* with deferred evaluation and a vectorised LM-cut on the same form. No process
   start, and the parsed domain and the ground operators are reused across calls with the same
   domain, objects and static facts (:mod:`dmptamp.symbolic.grounding`; exact, the same plans as
-  grounding afresh), so thesis-size problems plan in about a millisecond or two.
+  grounding afresh); a task whose operators are cached is grounded from its facts, its PDDL text
+  neither written nor parsed. Thesis-size problems plan in under a millisecond warm.
 * ``fast-downward`` — Fast Downward (Helmert, JAIR 2006) through unified-planning
   (``up-fast-downward``): ``fast-downward`` (LAMA-first) when satisficing, ``fast-downward-opt``
   (A* + LM-cut) when optimal. About 0.15 s of process start and translation per call; scales to
@@ -40,7 +41,7 @@ from typing import Any
 
 from dmptamp.symbolic import grounding
 from dmptamp.symbolic.grounding import ParsedProblem
-from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_pddl
+from dmptamp.symbolic.pddl import DOMAIN_PDDL, parse_cell_name, problem_facts, problem_pddl
 from dmptamp.symbolic.pddlplan import plan_pddl, read_pddl
 from dmptamp.symbolic.results import (
     ENGINES,
@@ -122,22 +123,53 @@ def _parse(domain_text: str, problem_text: str) -> ParsedProblem:
         raise PddlError(str(exc)) from None
 
 
-def _run_inprocess(parsed: ParsedProblem, mode: str, deadline: float | None) -> _Outcome:
+def _bitmask_search(mode: str) -> bool:
+    """Whether ``mode``'s in-process search runs on the bitmask form (else on pyperplan's)."""
+    if mode == "optimal":
+        return OPTIMAL_SEARCH == "astar-lmcut"
+    return SATISFICING_SEARCH == "lazy-gbfs-ff"
+
+
+def _plan_inprocess(task: Task, mode: str, deadline: float | None) -> _Outcome:
+    """The in-process engine on a cube-world task. When its operators are cached
+    (:func:`dmptamp.symbolic.grounding.ground_cached`, keyed by the task's objects) the task is
+    grounded from its facts, else its PDDL text is written and parsed first; the same task and
+    plans either way."""
+    grounded = None
+    if USE_GROUNDING_CACHE and _bitmask_search(mode):
+        objects, init, goal = problem_facts(task)
+        # the domain's one predicate changes in every action: no static facts
+        key = grounding.grounding_key(DOMAIN_PDDL, objects, frozenset())
+        grounded = grounding.ground_cached(key, init, goal)
+    if grounded is not None:
+        return _run_inprocess(None, mode, deadline, grounded)
+    return _run_inprocess(_parse(DOMAIN_PDDL, problem_pddl(task)), mode, deadline)
+
+
+def _run_inprocess(
+    parsed: ParsedProblem | None,
+    mode: str,
+    deadline: float | None,
+    grounded: grounding.Grounded | None = None,
+) -> _Outcome:
+    """Ground ``parsed`` (unless ``grounded`` is given) and search."""
     from pyperplan.grounding import ground  # type: ignore[import-untyped]
     from pyperplan.heuristics.lm_cut import LmCutHeuristic  # type: ignore[import-untyped]
     from pyperplan.heuristics.relaxation import hFFHeuristic  # type: ignore[import-untyped]
 
-    bitmask = mode == "optimal" and OPTIMAL_SEARCH == "astar-lmcut"
-    bitmask |= mode == "satisficing" and SATISFICING_SEARCH == "lazy-gbfs-ff"
+    bitmask = _bitmask_search(mode)
     t0 = time.perf_counter()
     pp_task: Any = None
     cached = False
     try:
         if bitmask:
-            grounded = grounding.ground_problem(parsed, cache=USE_GROUNDING_CACHE)
+            if grounded is None:
+                assert parsed is not None
+                grounded = grounding.ground_problem(parsed, cache=USE_GROUNDING_CACHE)
             strips, cached = grounded.task, grounded.cached
             n_ops, solved_at_start = len(strips.op_names), strips.goal & strips.init == strips.goal
         else:  # the pyperplan-object searches (benchmarks/bench_plan.py compares them)
+            assert parsed is not None
             pp_task = ground(parsed.problem)
             n_ops, solved_at_start = len(pp_task.operators), pp_task.goals <= pp_task.initial_state
     except Exception as exc:
@@ -301,7 +333,7 @@ def plan_task(
             cost=0,
         )
     if chosen == "inprocess":
-        out = _run_inprocess(_parse(DOMAIN_PDDL, problem_pddl(task)), mode, deadline)
+        out = _plan_inprocess(task, mode, deadline)
     else:
         from dmptamp.symbolic.model import up_problem
 
