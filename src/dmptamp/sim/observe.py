@@ -172,7 +172,7 @@ class Occupancy(Mapping[Cell, "str | None"]):
     (``occupant[offset + j]`` for cell j, -1 for none; a buffer of :func:`observe_world` or an
     int array)."""
 
-    __slots__ = ("_cells", "_index", "_names", "_occupant", "_offset")
+    __slots__ = ("_cells", "_index", "_names", "_occupant", "_offset", "_placement")
 
     def __init__(
         self,
@@ -187,6 +187,7 @@ class Occupancy(Mapping[Cell, "str | None"]):
         self._names = names
         self._occupant = occupant
         self._offset = offset
+        self._placement: dict[str, Cell] | None = None
 
     def __getitem__(self, cell: Cell) -> str | None:
         k = int(self._occupant[self._offset + self._index[cell]])
@@ -202,10 +203,15 @@ class Occupancy(Mapping[Cell, "str | None"]):
         return f"Occupancy({dict(self)!r})"
 
     def placement(self) -> dict[str, Cell]:
-        """Cube -> the cell it occupies, for every cube that occupies one."""
-        names, cells, o = self._names, self._cells, self._offset
-        occupant = self._occupant.tolist()
-        return {names[int(occupant[o + j])]: c for j, c in enumerate(cells) if occupant[o + j] >= 0}
+        """Cube -> the cell it occupies, for every cube that occupies one (a new dict; worked out
+        once per observation, which the executive asks several times)."""
+        if self._placement is None:
+            names, cells, o = self._names, self._cells, self._offset
+            occupant = self._occupant.tolist()
+            self._placement = {
+                names[int(occupant[o + j])]: c for j, c in enumerate(cells) if occupant[o + j] >= 0
+            }
+        return dict(self._placement)
 
 
 @dataclass(frozen=True)

@@ -332,12 +332,13 @@ class Grounder:
         kind: str,
         motion: Motion,
         timer: StageTimer,
+        l_d: float,
         corridor: Corridor | None = None,
     ) -> MovementRecord:
-        """Ground, time, measure, execute and grip one movement; its record."""
+        """Ground, time, measure, execute and grip one movement (``l_d``: its horizontal
+        start-goal distance [m]); its record."""
         from dmptamp.sim.motions import motion_quality, perform
 
-        l_d = float(np.hypot(*(goal[:2] - np.asarray(obs.tip, float)[:2])))
         ground = self._ground(world, obs, goal, yaws, inputs, motion, timer, corridor)
         record = MovementRecord(
             kind=kind,
@@ -421,7 +422,7 @@ class Grounder:
                     config=enc,
                 )
         record = self._move(
-            world, obs, goal, (yaw_now, yaw_goal), inputs, kind, motion, timer, corridor
+            world, obs, goal, (yaw_now, yaw_goal), inputs, kind, motion, timer, l_d, corridor
         )
         record = replace(record, yaw_offset=yaw_offset) if yaw_offset else record
         return record, (yaw_goal if record.ok else yaw_now)
@@ -443,7 +444,9 @@ class Grounder:
         enc = self.config.encoder
         held = obs.cubes[cube]
         start = np.asarray(obs.tip, float)
-        goal = place_goal(world, to_cell, float(held.height)) + np.array([0.0, 0.0, raise_m])
+        goal = place_goal(world, to_cell, float(held.height))
+        if raise_m:
+            goal[2] += raise_m
         # turn the cube back onto the grid: its yaw relative to the gripper is kept.
         yaw_goal = yaw_now - fold_yaw(float(held.yaw)) + yaw_offset
         with timer("encode"):
@@ -483,7 +486,7 @@ class Grounder:
                     config=enc,
                 )
         record = self._move(
-            world, obs, goal, (yaw_now, yaw_goal), inputs, kind, motion, timer, corridor
+            world, obs, goal, (yaw_now, yaw_goal), inputs, kind, motion, timer, l_d, corridor
         )
         record = replace(record, yaw_offset=yaw_offset) if yaw_offset else record
         return record, (yaw_goal if record.ok else yaw_now)

@@ -16,8 +16,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -114,24 +113,40 @@ class StageTimes:
 
 
 class StageTimer:
-    """Accumulates wall-clock seconds per stage (``with timer("ik"): ...``)."""
+    """Accumulates wall-clock seconds per stage (``with timer("ik"): ...``).
+
+    Calling the timer returns a plain context manager (no generator frame per use: the executive
+    enters a dozen per action, each right after simulated execution, when the interpreter's
+    caches are cold).
+    """
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = dict.fromkeys(STAGES, 0.0)
 
-    @contextmanager
-    def __call__(self, stage: str) -> Iterator[None]:
+    def __call__(self, stage: str) -> _Timing:
         if stage not in self.seconds:
             raise ValueError(f"unknown stage {stage!r}; stages: {', '.join(STAGES)}")
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[stage] += time.perf_counter() - t0
+        return _Timing(self.seconds, stage)
 
     def times(self) -> StageTimes:
         """The seconds so far."""
         return StageTimes.of(self.seconds)
+
+
+class _Timing:
+    """One timed stage of a :class:`StageTimer`: adds the seconds spent inside to its stage."""
+
+    __slots__ = ("_seconds", "_stage", "_t0")
+
+    def __init__(self, seconds: dict[str, float], stage: str) -> None:
+        self._seconds, self._stage = seconds, stage
+        self._t0 = 0.0
+
+    def __enter__(self) -> None:
+        self._t0 = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        self._seconds[self._stage] += time.perf_counter() - self._t0
 
 
 @dataclass(frozen=True)
