@@ -5,8 +5,9 @@ the search alone as each engine reports it, for
 
 1. 3x3 grid, 8 cubes, random design.md §2 tasks: every engine x mode (target: whole call <= 50 ms);
 1b. the grounding cache (dmptamp.symbolic.grounding): whole call of 8-action tasks grounded
-   afresh every call vs with parsed domain and ground operators reused, interleaved in one run,
-   and where the cached call's time goes;
+   afresh every call vs with parsed domain and ground operators reused, interleaved in one run;
+   with the cache, the problem's PDDL text written and parsed vs the task grounded from its
+   facts (the default), interleaved; and where the cached call's time goes;
 2. the in-process engine's searches: satisficing: eager GBFS and lazy GBFS with preferred
    operators on pyperplan's hFF, and lazy GBFS on the bitmask form with the vectorised hFF
    (dmptamp.symbolic.strips, the default); optimal: eager A* with pyperplan's LM-cut and A*
@@ -106,6 +107,17 @@ def cache_section(rng: np.random.Generator, n: int) -> None:
         assert a.steps == b.steps, "cached and fresh grounding gave different plans"
         fresh.append(a.planner_s)
         (cold_first if i == 0 else warm).append(b.planner_s)
+    # with the cache: the problem's text written and parsed, or the task's facts (the default)
+    via_text, via_facts = [], []
+    from_facts = grounding.ground_cached
+    for t in tasks:
+        grounding.ground_cached = lambda *args, **kwargs: None  # a miss: the text route
+        a = plan_task(t, engine="inprocess", timeout=60)
+        grounding.ground_cached = from_facts
+        b = plan_task(t, engine="inprocess", timeout=60)
+        assert a.steps == b.steps, "the text and the facts routes gave different plans"
+        via_text.append(a.planner_s)
+        via_facts.append(b.planner_s)
     # where the cached call's time goes (same tasks, all cached now)
     text, parse, ground_, search = [], [], [], []
     for t in tasks:
@@ -125,6 +137,9 @@ def cache_section(rng: np.random.Generator, n: int) -> None:
     print(f"grounding cache (warm)      whole med {med(warm) * 1e3:6.2f} ms  "
           f"(first call, cold: {cold_first[0] * 1e3:.2f} ms)")  # fmt: skip
     print(f"ratio fresh / cached: {med(fresh) / med(warm):.1f}x; plans identical on all tasks")
+    print(f"cached, problem text written and parsed  whole med {med(via_text) * 1e3:6.2f} ms")
+    print(f"cached, grounded from the task's facts   whole med {med(via_facts) * 1e3:6.2f} ms  "
+          f"(the default; {med(via_text) / med(via_facts):.2f}x, plans identical)")  # fmt: skip
     print(f"cached call: problem text {med(text) * 1e3:.3f} ms, parse {med(parse) * 1e3:.3f} ms, "
           f"ground {med(ground_) * 1e3:.3f} ms, search {med(search) * 1e3:.3f} ms")  # fmt: skip
     print(f"cache: {grounding.cache_info()}")

@@ -75,10 +75,12 @@ def _released(obs: Observation, cube: str) -> str | None:
     centre is within :data:`RELEASE_ZONE` of the tip (XY)."""
     x, y = float(obs.tip[0]), float(obs.tip[1])
     arrays = obs.arrays
-    if arrays is not None:
-        near = np.hypot(arrays.pos[:, 0] - x, arrays.pos[:, 1] - y) < RELEASE_ZONE
-        pairs = zip(arrays.names, near.tolist(), strict=True)
-        return next((n for n, ok in pairs if ok and n != cube), None)
+    if arrays is not None:  # one conversion, then plain floats (a few cubes)
+        pairs = zip(arrays.names, arrays.pos.tolist(), strict=True)
+        return next(
+            (n for n, p in pairs if n != cube and math.hypot(p[0] - x, p[1] - y) < RELEASE_ZONE),
+            None,
+        )
     return next(
         (
             name
