@@ -253,6 +253,30 @@ def comparison_table(compare: dict[str, Any]) -> list[str]:
     return rows
 
 
+def shared_part_line(compare: dict[str, Any], plan_length: int = 8) -> list[str]:
+    """Where dmptamp's online compute goes at ``plan_length`` moves, and what that bounds: with
+    its motion generation free, the classical row could be at most (its online compute) /
+    (dmptamp's task planning + the rest) times slower. Empty without both rows there."""
+    by = {(r["system"], r["plan_length"]): r for r in compare["rows"]}
+    ours, theirs = by.get(("dmptamp", plan_length)), by.get(("classical", plan_length))
+    if ours is None or theirs is None:
+        return []
+    task, motion = ours["task_s"]["median"], ours["motion_s"]["median"]
+    rest = ours["integration_s"]["median"]
+    if task + rest <= 0:
+        return []
+    bound = theirs["total_s"]["median"] / (task + rest)
+    return [
+        f"Where dmptamp's online compute goes at {plan_length} moves (medians): task planning "
+        f"{1e3 * task:.1f} ms, motion generation {1e3 * motion:.1f} ms, the rest "
+        f"(observations, checks, the executive's own work) {1e3 * rest:.1f} ms; the classical "
+        f"row's rest is {1e3 * theirs['integration_s']['median']:.1f} ms. Even with motion "
+        f"generation free, the classical row would be at most {bound:.0f}× slower than dmptamp "
+        "here (its online compute over dmptamp's task planning + rest).",
+        "",
+    ]
+
+
 def published_lines(compare: dict[str, Any]) -> list[str]:
     """The anchors that are not rerun here, one labelled line each (compare.json's
     ``published``)."""
@@ -401,6 +425,7 @@ def main(argv: list[str] | None = None) -> int:
             "",
             *comparison_table(full),
             "",
+            *shared_part_line(full),
         ]
         if not compare_path.exists():
             block += ["Not rerun here, shown as published:", "", *published_lines(full), ""]
