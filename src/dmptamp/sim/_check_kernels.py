@@ -504,8 +504,8 @@ def check_config(
         # sliding along a cube it (or the gripper) stood against, in its zone: the pair's margin
         # is -SLIDE (its clearance counts from there), steps of 2 SLIDE near it, capped at the
         # zone's edge
-        slide_left = _slide_left(s, r) if sliding else -1.0
-        slide = slide_left > 0.0 and _slides(s, r, c)
+        slide_left = _slide_left(s, r) if sliding and _slides(s, r, c) else -1.0
+        slide = slide_left > 0.0
         shift, depth = 0.0, 0.0
         if slide:
             depth = -SLIDE if r == p_row else s.env[c, E_GRIP_DEPTH]

@@ -133,13 +133,17 @@ class ExecutionMixin:
         names = self.cube_names
         held = -2 if self.held is None else names.index(self.held)
         target = -2 if self._pick_target is None else names.index(self._pick_target)
-        released = -2
-        if self._released is not None and self._tip_offset(self._released) < PICK_ZONE:
-            released = names.index(self._released)
-        against = self._against if self._in_slide_zone() else ()
+        released = names.index(self._released) if self._in_release_zone() else -2
+        # the slide zone is asked only when there is something to slide along (rarely)
+        against = self._against if self._against and self._in_slide_zone() else ()
         return unexpected_contact(
             d.contact.geom[: d.ncon], self._roles, held, target, released, against
         )
+
+    def _in_release_zone(self) -> bool:
+        """Whether the TCP is within :data:`PICK_ZONE` of the cube just released (the open
+        gripper may still touch it there)."""
+        return self._released is not None and self._tip_offset(self._released) < PICK_ZONE
 
     def _in_lift_square(self) -> bool:
         """Whether the held cube's centre is inside the square it was lifted from (the checker's
@@ -157,7 +161,7 @@ class ExecutionMixin:
         the zone of the cube just released."""
         if self.held is not None:
             return self._in_lift_square()
-        return self._released is not None and self._tip_offset(self._released) < PICK_ZONE
+        return self._in_release_zone()
 
     def _slide_cubes(self) -> tuple[int, ...]:
         """The cubes the held cube or the gripper may slide up along now, by index: those the
