@@ -5,16 +5,23 @@
 1. The standard experiment's tasks (``dmptamp run --experiment standard``'s, the same solver and
    default policy), solved in MuJoCo: per action the median of every online stage
    (``dmptamp.tamp.records``: every stage but ``timing``, ``metrics``, ``execute``) and of their
-   sum, ``online_compute_per_action_s``; the target is a median <= 0.2 ms. With ``--before DIR``
-   (a worktree of an earlier commit, e.g. ``git worktree add /tmp/wt-old <commit>``) the same
-   tasks are solved first by that tree's code (this script again, its ``PYTHONPATH`` set to
-   ``DIR/src``) and the two are printed side by side, with ``World.is_valid`` (what the
-   IDTMP-style baseline calls thousands of times per query).
+   sum, ``online_compute_per_action_s``; the target is a median <= 0.2 ms. "outside the kernel"
+   is the median per action of the stages outside the movement's compiled call (observe,
+   encode, check): what they leave of the target for the two movements themselves. With
+   ``--before DIR`` (a worktree of an earlier commit, e.g. ``git worktree add /tmp/wt-old
+   <commit>``) the same tasks are solved first by that tree's code (this script again, its
+   ``PYTHONPATH`` set to ``DIR/src``) and the two are printed side by side, with
+   ``World.is_valid`` (what the IDTMP-style baseline calls thousands of times per query).
 2. The floor: the compiled kernels of one pick and one place (shape, IK and sweep bounds, the
    check's context, the validation loop; the observation; the encoder) timed alone in a tight
    loop, warm, and the same calls made once after 30 ms of an idle spin, which on this machine
    is enough for the caches to be cold again (as inside the executive, where every movement's
    online compute follows ~0.1 s of simulated execution).
+3. The cold cost against the work: the compiled IK with its sweep bounds (what the ``ik`` stage
+   runs) on one pick path of 200 waypoints and on every 2nd, 4th and 8th of them, warm and once
+   after the same idle, the four taking turns. If being cold cost a fixed amount per call
+   rather than a share of the work, fewer waypoints would shorten the warm call by as much as
+   the cold one, and the difference (cold - warm) would stay the same.
 
 Medians; timing on a shared machine is noisy, so compare within one run.
 """
@@ -38,6 +45,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 ONLINE = ("observe", "encode", "policy", "rollout", "ik", "validate", "check")
+#: The online stages outside the movement's compiled call (World.ground).
+OUTSIDE = ("observe", "encode", "check")
 
 
 def executive(n_tasks: int, seed: int) -> dict[str, Any]:
@@ -53,6 +62,9 @@ def executive(n_tasks: int, seed: int) -> dict[str, Any]:
     actions = [a for t in data["tasks"] for a in t["actions"]]
     out: dict[str, Any] = {s: statistics.median(a["stages_s"][s] for a in actions) for s in ONLINE}
     out["online per action"] = statistics.median(a["online_s"] for a in actions)
+    out["outside the kernel"] = statistics.median(
+        sum(a["stages_s"][s] for s in OUTSIDE) for a in actions
+    )
     out["online per task"] = statistics.median(t["online_compute_s"] for t in data["tasks"])
     s = data["summary"]
     out["first attempt"] = f"{s['first_attempt_success']}/{s['actions']}"
@@ -174,6 +186,47 @@ def floor() -> dict[str, tuple[float, float]]:
     return out
 
 
+def cold_vs_work() -> list[tuple[int, float, float]]:
+    """(waypoints, warm, cold) medians of the IK-with-sweep-bounds kernel on one pick path
+    thinned to every 1st, 2nd, 4th and 8th waypoint [s]."""
+    from dmptamp.sim import World
+    from dmptamp.sim import movement as mv
+    from dmptamp.sim.motions import arch_path
+    from dmptamp.sim.topdown import topdown_path_steps
+
+    world = World()
+    obs = world.observe()
+    cube = obs.cubes["cube3"]
+    path = np.ascontiguousarray(arch_path(obs.tip, cube.pos, 0.07), dtype=float)
+    k = world._g_consts  # the constants the movement path passes (World._setup_grounding)
+    lo, hi = k[mv.K_LO : mv.K_LO + 6].copy(), k[mv.K_HI : mv.K_HI + 6].copy()
+    tcp, base_p = k[mv.K_TCP : mv.K_TCP + 3].copy(), k[mv.K_BASE_P : mv.K_BASE_P + 3].copy()
+    extent = k[mv.K_EXTENT : mv.K_EXTENT + 5].copy()
+    q0 = np.ascontiguousarray(obs.q, dtype=float)
+    yaw0, yaw1 = world.tip_yaw(), float(cube.yaw)
+    solvers = []
+    for every in (1, 2, 4, 8):
+        tips = np.ascontiguousarray(path[::every])
+
+        def solve(tips: np.ndarray = tips) -> Any:
+            qs, _, failed = topdown_path_steps(
+                tips, yaw0, yaw1, tcp, base_p, q0, lo, hi, float(k[mv.K_MAX_STEP]), extent
+            )
+            assert failed < 0, "the pick path has no IK branch"
+            return qs
+
+        solve()
+        solvers.append((len(tips), solve))
+    # the lengths take turns, so that each round sees all of them in the same machine state
+    warm: dict[int, list[float]] = {n: [] for n, _ in solvers}
+    cold: dict[int, list[float]] = {n: [] for n, _ in solvers}
+    for runs, rounds, gap in ((warm, 300, 0.0), (cold, 150, 0.03)):
+        for _ in range(rounds):
+            for n, solve in solvers:
+                runs[n].append(_median(solve, 1, gap))
+    return [(n, statistics.median(warm[n]), statistics.median(cold[n])) for n, _ in solvers]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=20)
@@ -205,7 +258,7 @@ def main() -> None:
         rows = {"before": json.loads(done.stdout.strip().splitlines()[-1]), **rows}
     print(f"\n== 1. the standard experiment, {args.tasks} tasks (seed {args.seed}), per action")
     print("  stage              " + "".join(f"{k:>12}" for k in rows))
-    for key in (*ONLINE, "online per action", "online per task", "is_valid"):
+    for key in (*ONLINE, "online per action", "outside the kernel", "online per task", "is_valid"):
         cells = "".join(f"{1e3 * r[key]:>9.3f} ms" for r in rows.values())
         ratio = ""
         if "before" in rows and rows["after"][key] > 0:
@@ -217,6 +270,10 @@ def main() -> None:
     print("\n== 2. the floor: one action's compiled work alone, warm / once after a 30 ms idle")
     for key, (warm, cold) in floor().items():
         print(f"  {key:<30} {1e6 * warm:8.1f} us   {1e6 * cold:8.1f} us")
+    print("\n== 3. the cold cost against the work: IK + sweep bounds of one pick path, thinned")
+    print("  waypoints      warm      cold   cold - warm")
+    for n, warm, cold in cold_vs_work():
+        print(f"  {n:>9} {1e6 * warm:6.1f} us {1e6 * cold:6.1f} us   {1e6 * (cold - warm):6.1f} us")
 
 
 if __name__ == "__main__":
