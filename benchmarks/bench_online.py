@@ -96,15 +96,17 @@ def _spin(seconds: float) -> None:
         pass
 
 
+def _once(fn: Callable[[], object], gap: float = 0.0) -> float:
+    """One call of ``fn`` [s], after ``gap`` seconds of an idle spin if ``gap``."""
+    if gap:
+        _spin(gap)
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
 def _median(fn: Callable[[], object], n: int, gap: float = 0.0) -> float:
-    times = []
-    for _ in range(n):
-        if gap:
-            _spin(gap)
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(_once(fn, gap) for _ in range(n))
 
 
 def floor() -> dict[str, tuple[float, float]]:
@@ -223,7 +225,7 @@ def cold_vs_work() -> list[tuple[int, float, float]]:
     for runs, rounds, gap in ((warm, 300, 0.0), (cold, 150, 0.03)):
         for _ in range(rounds):
             for n, solve in solvers:
-                runs[n].append(_median(solve, 1, gap))
+                runs[n].append(_once(solve, gap))
     return [(n, statistics.median(warm[n]), statistics.median(cold[n])) for n, _ in solvers]
 
 
