@@ -205,7 +205,7 @@ def test_a_plan_that_fails_validation_is_never_returned(monkeypatch) -> None:
 
     task = Task(2, 2, {"a": (0, 0), "b": (0, 1)}, {"a": (1, 1)})
 
-    def forged(problem, mode, deadline, grounded=None):
+    def forged(problem, mode, deadline, t0=None):
         steps = (("pickplace", "cell-0-0", "cell-0-1", "a"),)  # onto b's cell
         return planner._Outcome(PlanStatus.SOLVED, steps, 0.0, "forged", {})
 

@@ -135,42 +135,45 @@ def _plan_inprocess(task: Task, mode: str, deadline: float | None) -> _Outcome:
     (:func:`dmptamp.symbolic.grounding.ground_cached`, keyed by the task's objects) the task is
     grounded from its facts, else its PDDL text is written and parsed first; the same task and
     plans either way."""
-    grounded = None
     if USE_GROUNDING_CACHE and _bitmask_search(mode):
+        t0 = time.perf_counter()
         objects, init, goal = problem_facts(task)
         # the domain's one predicate changes in every action: no static facts
         key = grounding.grounding_key(DOMAIN_PDDL, objects, frozenset())
         grounded = grounding.ground_cached(key, init, goal)
-    if grounded is not None:
-        return _run_inprocess(None, mode, deadline, grounded)
+        if grounded is not None:
+            return _run_inprocess(grounded, mode, deadline, t0)
     return _run_inprocess(_parse(DOMAIN_PDDL, problem_pddl(task)), mode, deadline)
 
 
 def _run_inprocess(
-    parsed: ParsedProblem | None,
+    problem: ParsedProblem | grounding.Grounded,
     mode: str,
     deadline: float | None,
-    grounded: grounding.Grounded | None = None,
+    t0: float | None = None,
 ) -> _Outcome:
-    """Ground ``parsed`` (unless ``grounded`` is given) and search."""
+    """Ground ``problem`` and search; a problem grounded already (on the bitmask form) was
+    grounded from ``t0`` on (:func:`time.perf_counter`), which the grounding time counts from."""
     from pyperplan.grounding import ground  # type: ignore[import-untyped]
     from pyperplan.heuristics.lm_cut import LmCutHeuristic  # type: ignore[import-untyped]
     from pyperplan.heuristics.relaxation import hFFHeuristic  # type: ignore[import-untyped]
 
     bitmask = _bitmask_search(mode)
-    t0 = time.perf_counter()
+    t0 = time.perf_counter() if t0 is None else t0
     pp_task: Any = None
     cached = False
     try:
         if bitmask:
-            if grounded is None:
-                assert parsed is not None
-                grounded = grounding.ground_problem(parsed, cache=USE_GROUNDING_CACHE)
+            grounded = (
+                problem
+                if isinstance(problem, grounding.Grounded)
+                else grounding.ground_problem(problem, cache=USE_GROUNDING_CACHE)
+            )
             strips, cached = grounded.task, grounded.cached
             n_ops, solved_at_start = len(strips.op_names), strips.goal & strips.init == strips.goal
         else:  # the pyperplan-object searches (benchmarks/bench_plan.py compares them)
-            assert parsed is not None
-            pp_task = ground(parsed.problem)
+            assert isinstance(problem, ParsedProblem), "a grounded problem is on the bitmask form"
+            pp_task = ground(problem.problem)
             n_ops, solved_at_start = len(pp_task.operators), pp_task.goals <= pp_task.initial_state
     except Exception as exc:
         return _Outcome(PlanStatus.ERROR, (), None, f"pyperplan grounding failed: {exc}", {})
