@@ -22,6 +22,13 @@
    after the same idle, the four taking turns. If being cold cost a fixed amount per call
    rather than a share of the work, fewer waypoints would shorten the warm call by as much as
    the cold one, and the difference (cold - warm) would stay the same.
+4. What makes the work cold: the same few lines of the executive's own Python (a stage timer,
+   a movement record, a ``dataclasses.replace`` of it, one timed stage) run right after each of
+   nothing, a 30 ms idle spin (which touches no memory), a pass over 8 MB of memory (which
+   evicts this process's data from the caches, in ~1 ms), and one simulated movement (the
+   executive's case), then again at once. Part 1's "between the stages" row is that Python
+   inside the executive: per action, online compute that is no stage (the task's
+   ``integration_s`` less its observe and check stages, over its actions; median over tasks).
 
 Medians; timing on a shared machine is noisy, so compare within one run.
 """
@@ -47,6 +54,8 @@ import numpy as np
 ONLINE = ("observe", "encode", "policy", "rollout", "ik", "validate", "check")
 #: The online stages outside the movement's compiled call (World.ground).
 OUTSIDE = ("observe", "encode", "check")
+#: The online stages that a task's ``integration_s`` includes (the rest of it is no stage).
+OUTSIDE_TIMED = ("observe", "check")
 
 
 def executive(n_tasks: int, seed: int) -> dict[str, Any]:
@@ -66,6 +75,12 @@ def executive(n_tasks: int, seed: int) -> dict[str, Any]:
         sum(a["stages_s"][s] for s in OUTSIDE) for a in actions
     )
     out["online per task"] = statistics.median(t["online_compute_s"] for t in data["tasks"])
+    out["between the stages"] = statistics.median(
+        (t["integration_s"] - sum(a["stages_s"][k] for a in t["actions"] for k in OUTSIDE_TIMED))
+        / len(t["actions"])
+        for t in data["tasks"]
+        if t["actions"]
+    )
     s = data["summary"]
     out["first attempt"] = f"{s['first_attempt_success']}/{s['actions']}"
     out["shape fallbacks"] = s["shape_fallbacks"]
@@ -229,6 +244,57 @@ def cold_vs_work() -> list[tuple[int, float, float]]:
     return [(n, statistics.median(warm[n]), statistics.median(cold[n])) for n, _ in solvers]
 
 
+def _bookkeeping() -> object:
+    """A few lines of the executive's own Python between two stages."""
+    import dataclasses
+
+    from dmptamp.tamp.records import MovementRecord, MovementStatus, StageTimer
+
+    timer = StageTimer()
+    record = MovementRecord(kind="pick", status=MovementStatus.SUCCESS, inputs=(0.1, 0.2), l_d=0.3)
+    record = dataclasses.replace(record, message="")
+    with timer("observe"):
+        pass
+    return timer.times(), record
+
+
+def what_makes_it_cold() -> list[tuple[str, float, float]]:
+    """(what ran before, first, again) medians of :func:`_bookkeeping` [s]."""
+    from dmptamp.sim import World
+    from dmptamp.sim.motions import arch_path
+
+    world = World()
+    obs = world.observe()
+    above = obs.cubes["cube3"].pos + np.array([0.0, 0.0, 0.05])
+    ik = world.ik(arch_path(obs.tip, above, 0.07), world.tip_yaw())
+    assert ik.i_failed is None and len(ik.qs), f"the benchmark's movement has no IK: {ik.message}"
+    start = world.snapshot()
+    memory = np.zeros(1 << 20)  # 8 MB
+
+    def movement() -> None:
+        world.restore(start)
+        world.execute(ik.qs, 0.1)
+
+    def sweep() -> None:
+        memory[::8] += 1.0  # one double per 64-byte line
+
+    before: list[tuple[str, Callable[[], object]]] = [
+        ("nothing", lambda: None),
+        ("a 30 ms idle spin", lambda: _spin(0.03)),
+        ("a pass over 8 MB", sweep),
+        ("one simulated movement", movement),
+    ]
+    first: dict[str, list[float]] = {k: [] for k, _ in before}
+    again: dict[str, list[float]] = {k: [] for k, _ in before}
+    _bookkeeping()
+    for _ in range(60):  # the cases take turns
+        for name, fn in before:
+            fn()
+            first[name].append(_once(_bookkeeping))
+            again[name].append(_once(_bookkeeping))
+    return [(k, statistics.median(first[k]), statistics.median(again[k])) for k, _ in before]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=20)
@@ -260,7 +326,8 @@ def main() -> None:
         rows = {"before": json.loads(done.stdout.strip().splitlines()[-1]), **rows}
     print(f"\n== 1. the standard experiment, {args.tasks} tasks (seed {args.seed}), per action")
     print("  stage              " + "".join(f"{k:>12}" for k in rows))
-    for key in (*ONLINE, "online per action", "outside the kernel", "online per task", "is_valid"):
+    keys = (*ONLINE, "online per action", "outside the kernel", "between the stages")
+    for key in (*keys, "online per task", "is_valid"):
         cells = "".join(f"{1e3 * r[key]:>9.3f} ms" for r in rows.values())
         ratio = ""
         if "before" in rows and rows["after"][key] > 0:
@@ -276,6 +343,10 @@ def main() -> None:
     print("  waypoints      warm      cold   cold - warm")
     for n, warm, cold in cold_vs_work():
         print(f"  {n:>9} {1e6 * warm:6.1f} us {1e6 * cold:6.1f} us   {1e6 * (cold - warm):6.1f} us")
+    print("\n== 4. what makes it cold: a few lines of the executive's Python, first and again")
+    print("  right after                first     again   first / again")
+    for name, first, again in what_makes_it_cold():
+        print(f"  {name:<24} {1e6 * first:6.1f} us {1e6 * again:6.1f} us   {first / again:6.1f}x")
 
 
 if __name__ == "__main__":
