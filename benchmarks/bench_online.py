@@ -54,8 +54,6 @@ import numpy as np
 ONLINE = ("observe", "encode", "policy", "rollout", "ik", "validate", "check")
 #: The online stages outside the movement's compiled call (World.ground).
 OUTSIDE = ("observe", "encode", "check")
-#: The online stages that a task's ``integration_s`` includes (the rest of it is no stage).
-OUTSIDE_TIMED = ("observe", "check")
 
 
 def executive(n_tasks: int, seed: int) -> dict[str, Any]:
@@ -63,6 +61,7 @@ def executive(n_tasks: int, seed: int) -> dict[str, Any]:
     from dmptamp.bench.experiments import make_tasks, run_specs
     from dmptamp.policy import default_policy
     from dmptamp.tamp import DmpTampSolver
+    from dmptamp.tamp.records import MOTION_STAGES
 
     res = run_specs(
         "standard", make_tasks("standard", n_tasks, seed), DmpTampSolver(default_policy())
@@ -75,8 +74,10 @@ def executive(n_tasks: int, seed: int) -> dict[str, Any]:
         sum(a["stages_s"][s] for s in OUTSIDE) for a in actions
     )
     out["online per task"] = statistics.median(t["online_compute_s"] for t in data["tasks"])
+    # a task's integration_s: its online stages outside motion generation, and what is no stage
+    timed = [k for k in ONLINE if k not in MOTION_STAGES]
     out["between the stages"] = statistics.median(
-        (t["integration_s"] - sum(a["stages_s"][k] for a in t["actions"] for k in OUTSIDE_TIMED))
+        (t["integration_s"] - sum(a["stages_s"][k] for a in t["actions"] for k in timed))
         / len(t["actions"])
         for t in data["tasks"]
         if t["actions"]
